@@ -1,0 +1,208 @@
+"""The ``mdcopt`` command line: ``main(argv=None) -> int``.
+
+Bad input ends with one line on stderr naming the file and the field, and exit
+status 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from mdcopt import io
+from mdcopt.errors import InputError, SolverError
+from mdcopt.evaluator import evaluate
+from mdcopt.generator import AUTO, DISTRIBUTIONS, TAKEOFFS, ScenarioConfig, generate
+from mdcopt.instance import Channel, ConstantEnergy, RotaryWingEnergy
+from mdcopt.physics import wavelength_m
+from mdcopt.registry import METHODS, solve
+from mdcopt.result import OBJECTIVES
+from mdcopt.tables import format_comparison, format_instance, format_result
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _number_or(keywords: tuple[str, ...]):
+    """argparse type: a finite number, or one of ``keywords`` (returned as given)."""
+    def convert(text: str) -> float | str | None:
+        if text in keywords:
+            return None if text == "none" else text
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected a number or {'/'.join(keywords)}, got {text!r}") from None
+        if value != value or value in (float("inf"), float("-inf")):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        return value
+    return convert
+
+
+def _add_objective(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--objective", choices=OBJECTIVES, default="avg",
+                   help="avg: mean completion time over all UAVs (eq. 16); makespan: max")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mdcopt",
+        description="Task allocation for UAV-assisted maritime data collection: the paper's "
+                    "heuristics (SC-MDC-TA, CD-MDC-TA), exact optima and their gaps.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("evaluate", help="re-score a plan (or a result file) on an instance",
+                       description="Re-score a plan: {\"routes\": {uav: [task, ...]}}.")
+    p.add_argument("instance", help="instance JSON file")
+    p.add_argument("plan", help="plan or result JSON file")
+    _add_objective(p)
+    p.add_argument("--allow-drop", action="store_true", help="unserved tasks are allowed")
+    p.add_argument("--json", action="store_true", help="print one JSON result document")
+
+    p = sub.add_parser("solve", help="solve an instance with a registered method",
+                       description="Methods: " + "; ".join(
+                           f"{m.name}: {m.summary}" for m in METHODS.values()))
+    p.add_argument("instance", help="instance JSON file")
+    p.add_argument("--method", choices=sorted(METHODS), default="sc-mdc-ta")
+    p.add_argument("--strict", action="store_true",
+                   help="SC-MDC-TA without the fallback (same as --method sc-mdc-ta-strict)")
+    _add_objective(p)
+    p.add_argument("--json", action="store_true", help="print one JSON result document")
+    p.add_argument("-o", "--output", help="also write the result document to this file")
+
+    p = sub.add_parser("generate", help="write one of the paper's scenarios (Section IV)",
+                       description="Write a paper scenario; same seed, same bytes.")
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("-o", "--output", required=True, help="file to write ('-' for stdout)")
+    p.add_argument("--tasks", type=int, default=50, help="n (default 50)")
+    p.add_argument("--uavs", type=int, default=4, help="m (default 4)")
+    p.add_argument("--takeoff", choices=TAKEOFFS, default="corners")
+    p.add_argument("--distribution", choices=DISTRIBUTIONS, default="random")
+    p.add_argument("--hover", default="0-5", help="none, 0-5, 10-30 or LO-HI seconds")
+    p.add_argument("--area-m", type=float, default=1500.0, help="side of the square area")
+    p.add_argument("--altitude-m", type=float, default=20.0)
+    p.add_argument("--speed-mps", type=float, default=25.0)
+    p.add_argument("--tx-power-w", type=float, default=0.1)
+    p.add_argument("--coverage-radius-m", type=_number_or((AUTO,)), default=AUTO,
+                   help="auto: 1200 m, raised to cover the whole area")
+    p.add_argument("--comm-radius-m", type=_number_or(("none",)), default=None)
+    p.add_argument("--sinr-threshold-db", type=_number_or(("none",)), default=5.0)
+    p.add_argument("--battery-j", type=_number_or((AUTO, "none")), default=AUTO,
+                   help="auto: battery margin x the witness plan's largest UAV energy")
+    p.add_argument("--battery-margin", type=float, default=1.5)
+    p.add_argument("--deadline-slack", default="0.5-1.5",
+                   help="deadline = witness finish + slack x witness makespan; LO-HI or none")
+    p.add_argument("--energy", choices=("constant", "rotary-wing"), default="constant")
+    p.add_argument("--fly-power-w", type=float, default=87.0)
+    p.add_argument("--hover-power-w", type=float, default=60.0)
+    p.add_argument("--carrier-hz", type=float, default=2.4e9)
+    p.add_argument("--antenna-gain", type=float, default=1.0)
+    p.add_argument("--noise-w", type=float, default=1e-13)
+    p.add_argument("--interference-w", type=float, default=5e-13)
+    p.add_argument("--gain-form", choices=("friis", "paper"), default="friis")
+    p.add_argument("--name", help="instance name (default: family and seed)")
+
+    p = sub.add_parser("info", help="print an instance's figures")
+    p.add_argument("instance", help="instance JSON file")
+
+    p = sub.add_parser("demo", help="run the methods on the bundled example")
+    p.add_argument("--instance", help="another instance file instead of the bundled example")
+    p.add_argument("--out", default="mdcopt-demo", help="folder for the route map and results")
+    return parser
+
+
+def _config(args: argparse.Namespace) -> ScenarioConfig:
+    energy = (ConstantEnergy(args.fly_power_w, args.hover_power_w)
+              if args.energy == "constant" else RotaryWingEnergy())
+    if args.carrier_hz <= 0:
+        raise InputError(f"must be > 0, got {args.carrier_hz}", "--carrier-hz")
+    try:
+        channel = Channel(wavelength_m(args.carrier_hz), args.antenna_gain, args.noise_w,
+                          args.interference_w, args.gain_form)
+    except InputError as exc:
+        raise InputError(exc.message, f"--{(exc.field or '').replace('_', '-')}") from None
+    return ScenarioConfig(
+        tasks=args.tasks, uavs=args.uavs, takeoff=args.takeoff, distribution=args.distribution,
+        hover=args.hover, area_m=args.area_m, altitude_m=args.altitude_m,
+        speed_mps=args.speed_mps, tx_power_w=args.tx_power_w,
+        coverage_radius_m=args.coverage_radius_m, comm_radius_m=args.comm_radius_m,
+        sinr_threshold_db=args.sinr_threshold_db, battery_j=args.battery_j,
+        battery_margin=args.battery_margin, deadline_slack=args.deadline_slack,
+        channel=channel, energy=energy)
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    try:
+        config = _config(args)
+        instance = generate(args.seed, config, args.name)
+    except InputError as exc:
+        field = exc.field if (exc.field or "").startswith("--") else \
+            "--" + (exc.field or "").replace("_", "-")
+        raise InputError(exc.message, field, "generate") from None
+    text = io.dumps(io.instance_to_dict(instance))
+    if args.output == "-":
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text, encoding="utf-8")
+        print(f"wrote {args.output}: {instance.name}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    instance = io.read_instance(args.instance)
+    plan = io.read_plan(args.plan, instance)
+    result = evaluate(instance, plan, objective=args.objective, allow_drop=args.allow_drop)
+    print(io.result_to_json(result) if args.json else format_result(result), end="\n" * (not args.json))
+    return EXIT_OK
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    instance = io.read_instance(args.instance)
+    method = "sc-mdc-ta-strict" if args.strict and args.method == "sc-mdc-ta" else args.method
+    if args.strict and method != "sc-mdc-ta-strict":
+        raise InputError("--strict applies to sc-mdc-ta only", "--strict", "solve")
+    result = solve(instance, method, args.objective)
+    if args.output:
+        io.write_json(args.output, result.to_dict())
+    print(io.result_to_json(result) if args.json else format_result(result), end="\n" * (not args.json))
+    return EXIT_OK
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    print(format_instance(io.read_instance(args.instance)))
+    return EXIT_OK
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from mdcopt.demo import run_demo
+
+    return run_demo(args.instance, Path(args.out))
+
+
+COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
+            "info": _cmd_info, "demo": _cmd_demo}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``mdcopt`` command line; returns the exit status."""
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its usage line and error
+        return int(exc.code or 0)
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as exc:
+        print(f"mdcopt: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SolverError as exc:
+        print(f"mdcopt: solver error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("mdcopt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""Errors that mdcopt reports to its users.
+
+Every problem with user input is an :class:`InputError` that knows the file and
+the field it concerns, so that the CLI can print one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad user input: a malformed file, a missing or invalid field.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in a few words.
+    field
+        Path of the offending field, e.g. ``"uavs[1].speed_mps"``; ``None`` for the
+        document as a whole.
+    source
+        The file (or other source) the input came from; ``None`` when unknown.
+    """
+
+    def __init__(self, message: str, field: str | None = None, source: str | None = None):
+        self.message = message
+        self.field = field
+        self.source = source
+        super().__init__(self.__str__())
+
+    def with_source(self, source: str) -> InputError:
+        """Return a copy that names ``source`` as the file."""
+        return InputError(self.message, self.field, source)
+
+    def __str__(self) -> str:
+        parts = []
+        if self.source:
+            parts.append(self.source)
+        if self.field:
+            parts.append(f"field '{self.field}'")
+        parts.append(self.message)
+        return ": ".join(parts)
+
+
+class SolverError(RuntimeError):
+    """A solver could not run (missing backend, unsupported option)."""

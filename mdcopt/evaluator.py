@@ -1,0 +1,190 @@
+"""The evaluator: the only code in mdcopt that scores a plan.
+
+A route is depot -> tasks in order -> depot. Along it the evaluator computes, for
+each UAV, arrival and finish times, flight distance, energy and completion time,
+and checks every constraint of eq. (16): coverage (16a), link (16b; legs into a
+task only), energy (16c), deadline (16d), and that no task is served twice. Every
+number any solver reports comes from here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from mdcopt.errors import SolverError
+from mdcopt.instance import Instance, within
+from mdcopt.plan import Plan
+from mdcopt.result import OBJECTIVES, Objective, Result, Status, Violation
+
+OPTIMALITY_RTOL = 1e-9
+"""A bound proves optimality when it is within this relative distance of the objective."""
+
+BOUND_SLACK_RTOL = 1e-6
+"""A solver's bound above the evaluated objective by more than this is a bug, not noise."""
+
+
+@dataclass(frozen=True)
+class RouteScore:
+    """What one UAV's route costs and breaks."""
+
+    completion_s: float
+    flight_m: float
+    energy_j: float
+    arrival_s: tuple[float, ...]
+    finish_s: tuple[float, ...]
+    violations: tuple[Violation, ...]
+
+
+def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...]) -> RouteScore:
+    """Score UAV ``uav`` flying ``route`` (task indices); duplicates are not checked here."""
+    u = instance.uavs[uav]
+    if not route:
+        return RouteScore(0.0, 0.0, 0.0, (), (), ())
+    idx = np.asarray(route, dtype=np.intp)
+    points = np.vstack([instance.depot_xy[uav], instance.task_xy[idx], instance.depot_xy[uav]])
+    legs = np.hypot(*np.diff(points, axis=0).T)
+    tran = instance.transmission_s[idx]
+    # Arrival at the k-th task: all legs up to it plus the hover times before it.
+    leg_time = legs / u.speed_mps
+    arrival = np.cumsum(leg_time[:-1]) + np.concatenate(([0.0], np.cumsum(tran)[:-1]))
+    finish = arrival + tran
+    completion = float(finish[-1] + leg_time[-1])
+    flight = float(legs.sum())
+    hover = float(tran.sum())
+    energy = instance.fly_power_w[uav] * flight / u.speed_mps + instance.hover_power_w * hover
+
+    violations: list[Violation] = []
+    covered = instance.covers(uav, idx)
+    link_ok = within(legs[:-1], instance.link_radius_m(uav, idx))
+    deadline_ok = within(finish, instance.deadline_s[idx])
+    for k, j in enumerate(route):
+        tid = instance.tasks[j].id
+        if not covered[k]:
+            violations.append(Violation(u.id, tid, "coverage"))
+        if not link_ok[k]:
+            violations.append(Violation(u.id, tid, "link"))
+        if not deadline_ok[k]:
+            violations.append(Violation(u.id, tid, "deadline"))
+    if not within(energy, instance.battery_j[uav]):
+        violations.append(Violation(u.id, None, "energy"))
+    return RouteScore(
+        completion, flight, float(energy), tuple(arrival.tolist()), tuple(finish.tolist()),
+        tuple(violations),
+    )
+
+
+def evaluate(
+    instance: Instance,
+    plan: Plan,
+    *,
+    objective: Objective = "avg",
+    method: str = "evaluate",
+    allow_drop: bool = False,
+    bound_s: float | None = None,
+    proven_optimal: bool = False,
+    runtime_s: float = 0.0,
+    message: str = "",
+) -> Result:
+    """Score ``plan`` on ``instance``.
+
+    Parameters
+    ----------
+    instance, plan
+        The problem and the routes to score (see :class:`mdcopt.plan.Plan`).
+    objective
+        ``"avg"``: mean completion time over all m UAVs (eq. 16); ``"makespan"``: max.
+    method
+        The name recorded in the result.
+    allow_drop
+        Whether unserved tasks are allowed (they are always listed).
+    bound_s
+        A solver's proven lower bound on the objective, if it has one.
+    proven_optimal
+        The solver claims optimality; granted only when ``bound_s`` matches the
+        evaluated objective within :data:`OPTIMALITY_RTOL`.
+    runtime_s, message
+        Recorded as given.
+
+    Returns
+    -------
+    Result
+        With status ``optimal``, ``feasible``, ``violated`` or ``incomplete``.
+
+    Raises
+    ------
+    SolverError
+        If ``bound_s`` exceeds the evaluated objective of a feasible plan: the
+        solver's model and the evaluator disagree.
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    completion: dict[str, float] = {}
+    energy: dict[str, float] = {}
+    flight: dict[str, float] = {}
+    violations: list[Violation] = []
+    seen: set[int] = set()
+    for i, u in enumerate(instance.uavs):
+        route = [instance.task_index[t] for t in plan.routes.get(u.id, ())]
+        for j in route:
+            if j in seen:
+                violations.append(Violation(u.id, instance.tasks[j].id, "duplicate"))
+            seen.add(j)
+        score = score_route(instance, i, route)
+        completion[u.id] = score.completion_s
+        energy[u.id] = score.energy_j
+        flight[u.id] = score.flight_m
+        violations.extend(score.violations)
+    unserved = [t.id for j, t in enumerate(instance.tasks) if j not in seen]
+    times = list(completion.values())
+    avg = math.fsum(times) / instance.m
+    makespan = max(times)
+    value = avg if objective == "avg" else makespan
+
+    status: Status
+    if violations:
+        status = "violated"
+    elif unserved and not allow_drop:
+        status = "incomplete"
+    else:
+        status = "feasible"
+    gap = None
+    if bound_s is not None and status == "feasible":
+        scale = max(1.0, abs(value))
+        if bound_s > value + BOUND_SLACK_RTOL * scale:
+            raise SolverError(
+                f"{method}: bound {bound_s!r} exceeds the evaluated objective {value!r}"
+            )
+        bound_s = min(bound_s, value)
+        gap = (value - bound_s) / value if value > 0 else 0.0
+        if proven_optimal and value - bound_s <= OPTIMALITY_RTOL * scale:
+            status = "optimal"
+    return Result(
+        instance=instance.name,
+        method=method,
+        objective=objective,
+        status=status,
+        objective_s=value,
+        avg_completion_s=avg,
+        makespan_s=makespan,
+        total_energy_j=math.fsum(energy.values()),
+        bound_s=bound_s,
+        gap=gap,
+        routes={u: list(ts) for u, ts in plan.routes.items()},
+        completion_s=completion,
+        energy_j=energy,
+        flight_m=flight,
+        unserved=unserved,
+        violations=violations,
+        runtime_s=runtime_s,
+        allow_drop=allow_drop,
+        message=message,
+    )
+
+
+def with_status(result: Result, status: Status, message: str = "") -> Result:
+    """A copy of ``result`` with another status, for outcomes the evaluator cannot see
+    (``infeasible``, ``no_solution``, ``error``)."""
+    return replace(result, status=status, message=message or result.message)

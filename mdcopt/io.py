@@ -1,0 +1,327 @@
+"""JSON in and out: instances, plans and results.
+
+Parsing is a pure function of text (``parse_*``); ``read_*`` only opens the file and
+calls the parser, adding the file name to any error. The parser is strict: NaN and
+Infinity, duplicate keys, unknown keys and wrong types are all errors that name the
+field, never silently dropped or clamped.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from mdcopt.errors import InputError
+from mdcopt.instance import Channel, ConstantEnergy, EnergyModel, Instance, RotaryWingEnergy, Task, Uav
+from mdcopt.physics import wavelength_m
+from mdcopt.plan import Plan
+from mdcopt.result import Result
+
+_UAV_KEYS = ("id", "x", "y", "altitude_m", "speed_mps", "battery_j", "coverage_radius_m")
+_TASK_KEYS = ("id", "x", "y", "transmission_s", "deadline_s", "tx_power_w")
+_INSTANCE_KEYS = (
+    "name", "uavs", "tasks", "coverage_radius_m", "comm_radius_m", "sinr_threshold_db",
+    "channel", "energy",
+)
+_CHANNEL_KEYS = ("carrier_hz", "wavelength_m", "antenna_gain", "noise_w", "interference_w",
+                 "gain_form")
+_CONSTANT_KEYS = ("model", "fly_power_w", "hover_power_w")
+_ROTARY_KEYS = ("model", "blade_profile_power_w", "induced_power_w", "tip_speed_mps",
+                "mean_induced_velocity_mps", "fuselage_drag_ratio", "air_density_kgpm3",
+                "rotor_solidity", "rotor_disc_area_m2", "form")
+ENERGY_MODELS = ("constant", "rotary-wing")
+
+
+# ----- low-level JSON -----------------------------------------------------------------
+def _reject_constant(name: str) -> float:
+    raise InputError(f"{name} is not a number JSON allows")
+
+
+def _pairs_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise InputError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
+
+
+def load_json(text: str) -> Any:
+    """Parse JSON text strictly (no NaN/Infinity, no duplicate keys)."""
+    try:
+        return json.loads(
+            text, parse_constant=_reject_constant, object_pairs_hook=_pairs_without_duplicates
+        )
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}")
+
+
+def _obj(value: Any, path: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise InputError(f"must be an object, got {type(value).__name__}", path or None)
+    return value
+
+
+def _check_keys(d: dict[str, Any], allowed: tuple[str, ...], path: str) -> None:
+    for key in d:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, allowed, n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise InputError(f"unknown field{extra}", f"{path}{key}")
+
+
+def _number(d: dict[str, Any], key: str, path: str, default: Any = ..., nullable: bool = False):
+    if key not in d:
+        if default is ...:
+            raise InputError("missing", f"{path}{key}")
+        return default
+    value = d[key]
+    if value is None:
+        if nullable:
+            return None
+        raise InputError("must be a number, got null", f"{path}{key}")
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"must be a number, got {json.dumps(value)}", f"{path}{key}")
+    if not math.isfinite(value):
+        raise InputError(f"must be finite, got {value}", f"{path}{key}")
+    return float(value)
+
+
+def _string(d: dict[str, Any], key: str, path: str, default: Any = ...) -> str:
+    if key not in d:
+        if default is ...:
+            raise InputError("missing", f"{path}{key}")
+        return str(default)
+    value = d[key]
+    if not isinstance(value, str):
+        raise InputError(f"must be a string, got {json.dumps(value)}", f"{path}{key}")
+    return value
+
+
+def _build(path: str, factory: Callable[..., Any], **kwargs: Any) -> Any:
+    """Construct a dataclass, naming the field of any validation error by its path."""
+    try:
+        return factory(**kwargs)
+    except InputError as exc:
+        field = f"{path}{exc.field}" if exc.field else path.rstrip(".") or None
+        raise InputError(exc.message, field) from None
+
+
+# ----- instances ---------------------------------------------------------------------
+def _parse_uav(d: Any, path: str) -> Uav:
+    d = _obj(d, path.rstrip("."))
+    _check_keys(d, _UAV_KEYS, path)
+    return _build(
+        path, Uav,
+        id=_string(d, "id", path),
+        x=_number(d, "x", path),
+        y=_number(d, "y", path),
+        altitude_m=_number(d, "altitude_m", path, Uav.altitude_m),
+        speed_mps=_number(d, "speed_mps", path, Uav.speed_mps),
+        battery_j=_number(d, "battery_j", path, None, nullable=True),
+        coverage_radius_m=_number(d, "coverage_radius_m", path, None, nullable=True),
+    )
+
+
+def _parse_task(d: Any, path: str) -> Task:
+    d = _obj(d, path.rstrip("."))
+    _check_keys(d, _TASK_KEYS, path)
+    return _build(
+        path, Task,
+        id=_string(d, "id", path),
+        x=_number(d, "x", path),
+        y=_number(d, "y", path),
+        transmission_s=_number(d, "transmission_s", path),
+        deadline_s=_number(d, "deadline_s", path, None, nullable=True),
+        tx_power_w=_number(d, "tx_power_w", path, Task.tx_power_w),
+    )
+
+
+def _parse_channel(d: Any) -> Channel:
+    path = "channel."
+    if d is None:
+        return Channel()
+    d = _obj(d, "channel")
+    _check_keys(d, _CHANNEL_KEYS, path)
+    if "carrier_hz" in d and "wavelength_m" in d:
+        raise InputError("give carrier_hz or wavelength_m, not both", "channel")
+    kwargs: dict[str, Any] = {}
+    if "carrier_hz" in d:
+        carrier = _number(d, "carrier_hz", path)
+        if carrier <= 0:
+            raise InputError(f"must be > 0, got {carrier}", "channel.carrier_hz")
+        kwargs["wavelength_m"] = wavelength_m(carrier)
+    elif "wavelength_m" in d:
+        kwargs["wavelength_m"] = _number(d, "wavelength_m", path)
+    for key in ("antenna_gain", "noise_w", "interference_w"):
+        if key in d:
+            kwargs[key] = _number(d, key, path)
+    if "gain_form" in d:
+        kwargs["gain_form"] = _string(d, "gain_form", path)
+    return _build(path, Channel, **kwargs)
+
+
+def _parse_energy(d: Any) -> EnergyModel:
+    path = "energy."
+    if d is None:
+        return ConstantEnergy()
+    d = _obj(d, "energy")
+    model = _string(d, "model", path, "constant")
+    if model == "constant":
+        _check_keys(d, _CONSTANT_KEYS, path)
+        return _build(
+            path, ConstantEnergy,
+            fly_power_w=_number(d, "fly_power_w", path, ConstantEnergy.fly_power_w),
+            hover_power_w=_number(d, "hover_power_w", path, ConstantEnergy.hover_power_w),
+        )
+    if model == "rotary-wing":
+        _check_keys(d, _ROTARY_KEYS, path)
+        kwargs = {k: _number(d, k, path) for k in _ROTARY_KEYS[1:-1] if k in d}
+        if "form" in d:
+            kwargs["form"] = _string(d, "form", path)
+        return _build(path, RotaryWingEnergy, **kwargs)
+    raise InputError(f"unknown energy model {model!r} (known: {', '.join(ENERGY_MODELS)})",
+                     "energy.model")
+
+
+def _list(value: Any, path: str) -> list[Any]:
+    if not isinstance(value, list):
+        raise InputError(f"must be a list, got {type(value).__name__}", path)
+    return value
+
+
+def instance_from_dict(doc: Any) -> Instance:
+    """Build an :class:`Instance` from a decoded JSON document (see README)."""
+    doc = _obj(doc, "")
+    _check_keys(doc, _INSTANCE_KEYS, "")
+    if "uavs" not in doc:
+        raise InputError("missing", "uavs")
+    if "tasks" not in doc:
+        raise InputError("missing", "tasks")
+    uavs = tuple(_parse_uav(u, f"uavs[{k}].") for k, u in enumerate(_list(doc["uavs"], "uavs")))
+    tasks = tuple(
+        _parse_task(t, f"tasks[{k}].") for k, t in enumerate(_list(doc["tasks"], "tasks"))
+    )
+    return _build(
+        "", Instance,
+        name=_string(doc, "name", "", "unnamed"),
+        uavs=uavs,
+        tasks=tasks,
+        coverage_radius_m=_number(doc, "coverage_radius_m", "", None, nullable=True),
+        comm_radius_m=_number(doc, "comm_radius_m", "", None, nullable=True),
+        sinr_threshold_db=_number(doc, "sinr_threshold_db", "", None, nullable=True),
+        channel=_parse_channel(doc.get("channel")),
+        energy=_parse_energy(doc.get("energy")),
+    )
+
+
+def parse_instance(text: str) -> Instance:
+    """Parse an instance from JSON text.
+
+    Raises
+    ------
+    InputError
+        Naming the field, for malformed JSON, missing or invalid fields.
+    """
+    return instance_from_dict(load_json(text))
+
+
+def instance_to_dict(instance: Instance) -> dict[str, Any]:
+    """The JSON document of ``instance``; :func:`instance_from_dict` inverts it."""
+    ch = instance.channel
+    energy: dict[str, Any]
+    if isinstance(instance.energy, ConstantEnergy):
+        energy = {"model": "constant", "fly_power_w": instance.energy.fly_power_w,
+                  "hover_power_w": instance.energy.hover_power_w}
+    else:
+        energy = {"model": "rotary-wing"}
+        energy.update({k: getattr(instance.energy, k) for k in _ROTARY_KEYS[1:]})
+    return {
+        "name": instance.name,
+        "uavs": [
+            {"id": u.id, "x": u.x, "y": u.y, "altitude_m": u.altitude_m, "speed_mps": u.speed_mps,
+             "battery_j": u.battery_j, "coverage_radius_m": u.coverage_radius_m}
+            for u in instance.uavs
+        ],
+        "tasks": [
+            {"id": t.id, "x": t.x, "y": t.y, "transmission_s": t.transmission_s,
+             "deadline_s": t.deadline_s, "tx_power_w": t.tx_power_w}
+            for t in instance.tasks
+        ],
+        "coverage_radius_m": instance.coverage_radius_m,
+        "comm_radius_m": instance.comm_radius_m,
+        "sinr_threshold_db": instance.sinr_threshold_db,
+        "channel": {"wavelength_m": ch.wavelength_m, "antenna_gain": ch.antenna_gain,
+                    "noise_w": ch.noise_w, "interference_w": ch.interference_w,
+                    "gain_form": ch.gain_form},
+        "energy": energy,
+    }
+
+
+def dumps(doc: Any) -> str:
+    """Serialise a document the way every mdcopt file is written (stable bytes)."""
+    return json.dumps(doc, indent=2, allow_nan=False) + "\n"
+
+
+# ----- plans ---------------------------------------------------------------------------
+def plan_from_dict(doc: Any, instance: Instance) -> Plan:
+    """Build a :class:`Plan` from ``{"routes": {...}}``; a result document is a plan too."""
+    doc = _obj(doc, "")
+    if "routes" not in doc:
+        raise InputError("missing", "routes")
+    routes = _obj(doc["routes"], "routes")
+    checked: dict[str, list[str]] = {}
+    for uav, tasks in routes.items():
+        tasks = _list(tasks, f"routes.{uav}")
+        for k, task in enumerate(tasks):
+            if not isinstance(task, str):
+                raise InputError(f"must be a task id string, got {json.dumps(task)}",
+                                 f"routes.{uav}[{k}]")
+        checked[uav] = tasks
+    return Plan.from_routes(instance, checked)
+
+
+def parse_plan(text: str, instance: Instance) -> Plan:
+    """Parse a plan (or a result document) from JSON text, checked against ``instance``."""
+    return plan_from_dict(load_json(text), instance)
+
+
+# ----- files ---------------------------------------------------------------------------
+def _read_text(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise InputError(f"cannot read: {reason}", source=str(path)) from None
+
+
+def read_instance(path: str | Path) -> Instance:
+    """Read an instance file (JSON); errors name the file and the field."""
+    text = _read_text(path)
+    try:
+        return parse_instance(text)
+    except InputError as exc:
+        raise exc.with_source(str(path)) from None
+
+
+def read_plan(path: str | Path, instance: Instance) -> Plan:
+    """Read a plan or result file, checked against ``instance``."""
+    text = _read_text(path)
+    try:
+        return parse_plan(text, instance)
+    except InputError as exc:
+        raise exc.with_source(str(path)) from None
+
+
+def write_json(path: str | Path, doc: Any) -> None:
+    """Write a document with :func:`dumps`."""
+    Path(path).write_text(dumps(doc), encoding="utf-8")
+
+
+def result_to_json(result: Result) -> str:
+    """The result document as JSON text."""
+    return dumps(result.to_dict())

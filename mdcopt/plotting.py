@@ -1,0 +1,64 @@
+"""Figures: route maps. Functions take the objects and an optional ``ax``, and return
+the axes; saving is the caller's business."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")  # noqa: E402 - files only; mdcopt never opens a window
+
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from mdcopt.instance import Instance  # noqa: E402
+from mdcopt.result import Result  # noqa: E402
+
+
+def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
+                coverage: bool = True) -> Axes:
+    """Route map: tasks, depots, coverage circles and one colour per UAV's route.
+
+    Tasks the plan leaves unserved are drawn as open markers; tasks with a violation
+    are ringed in red.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 6.0))
+    colours = plt.get_cmap("tab10" if instance.m <= 10 else "tab20")
+    xy = instance.task_xy
+    served = {t for route in result.routes.values() for t in route}
+    broken = {v.task for v in result.violations if v.task}
+    for i, u in enumerate(instance.uavs):
+        c = colours(i % colours.N)
+        route = [instance.task_index[t] for t in result.routes.get(u.id, [])]
+        if coverage and math.isfinite(instance.coverage_m[i]):
+            ax.add_patch(Circle((u.x, u.y), instance.coverage_m[i], color=c, alpha=0.06, lw=0))
+            ax.add_patch(Circle((u.x, u.y), instance.coverage_m[i], fill=False, color=c,
+                                alpha=0.4, lw=0.8, ls="--"))
+        if route:
+            px = [u.x, *xy[route, 0], u.x]
+            py = [u.y, *xy[route, 1], u.y]
+            ax.plot(px, py, "-", color=c, lw=1.2, label=f"{u.id} ({len(route)} tasks)")
+            ax.plot(xy[route, 0], xy[route, 1], "o", color=c, ms=4)
+        ax.plot(u.x, u.y, "s", color=c, ms=9, mec="black")
+    for j, t in enumerate(instance.tasks):
+        if t.id not in served:
+            ax.plot(xy[j, 0], xy[j, 1], "o", mfc="none", mec="grey", ms=5)
+        if t.id in broken:
+            ax.plot(xy[j, 0], xy[j, 1], "o", mfc="none", mec="red", ms=9, mew=1.2)
+    lo = min(xy.min(initial=0.0), instance.depot_xy.min(initial=0.0))
+    hi = max(xy.max(initial=0.0), instance.depot_xy.max(initial=0.0))
+    pad = 0.05 * (hi - lo or 1.0)
+    ax.set_xlim(lo - pad, hi + pad)
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    obj = "-" if result.objective_s is None else f"{result.avg_completion_s:.1f} s"
+    ax.set_title(f"{result.method}: avg completion {obj}, {len(result.violations)} violations",
+                 fontsize=10)
+    if instance.m <= 12:
+        ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+    return ax

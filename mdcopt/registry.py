@@ -1,0 +1,79 @@
+"""The one registry of solution methods, shared by the CLI, the Python API and the
+experiment runner.
+
+Each method takes an instance and an objective (plus its own options) and returns a
+:class:`mdcopt.result.Result` scored by the evaluator. Modules are imported when a
+method runs, not when mdcopt is imported.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import import_module
+from typing import Any
+
+from mdcopt.errors import InputError
+from mdcopt.instance import Instance
+from mdcopt.result import OBJECTIVES, Objective, Result
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered solution method.
+
+    ``target`` is ``"module:function"``; ``fixed`` are keyword options the name
+    implies (``sc-mdc-ta-strict`` is SC-MDC-TA with ``strict=True``).
+    """
+
+    name: str
+    summary: str
+    target: str
+    fixed: tuple[tuple[str, Any], ...] = ()
+    kind: str = "heuristic"
+
+    def load(self) -> Callable[..., Result]:
+        """Import and return the solver function."""
+        module, func = self.target.split(":")
+        return getattr(import_module(module), func)
+
+
+METHODS: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method("sc-mdc-ta", "SC-MDC-TA, the paper's algorithm (literal)",
+               "mdcopt.heuristics.sc_mdc_ta:solve_sc_mdc_ta"),
+        Method("sc-mdc-ta-strict", "SC-MDC-TA without the fallback: breaks no constraint",
+               "mdcopt.heuristics.sc_mdc_ta:solve_sc_mdc_ta", (("strict", True),)),
+        Method("cd-mdc-ta", "CD-MDC-TA, the paper's closest-distance benchmark",
+               "mdcopt.heuristics.cd_mdc_ta:solve_cd_mdc_ta"),
+    )
+}
+
+
+def solve(instance: Instance, method: str = "sc-mdc-ta", objective: Objective = "avg",
+          **options: Any) -> Result:
+    """Solve ``instance`` with a registered method.
+
+    Parameters
+    ----------
+    instance
+        The problem.
+    method
+        A name in :data:`METHODS`.
+    objective
+        ``"avg"`` (eq. 16) or ``"makespan"``.
+    **options
+        The method's own options (e.g. ``time_limit_s`` for exact methods).
+
+    Returns
+    -------
+    Result
+        Scored by :func:`mdcopt.evaluator.evaluate`.
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})", "method")
+    if objective not in OBJECTIVES:
+        raise InputError(f"must be one of {', '.join(OBJECTIVES)}", "objective")
+    entry = METHODS[method]
+    return entry.load()(instance, objective=objective, **dict(entry.fixed), **options)
