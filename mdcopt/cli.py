@@ -18,8 +18,8 @@ from mdcopt.generator import AUTO, DISTRIBUTIONS, TAKEOFFS, ScenarioConfig, gene
 from mdcopt.instance import Channel, ConstantEnergy, RotaryWingEnergy
 from mdcopt.physics import wavelength_m
 from mdcopt.registry import METHODS, solve
-from mdcopt.result import OBJECTIVES
-from mdcopt.tables import format_comparison, format_instance, format_result
+from mdcopt.result import OBJECTIVES, Result
+from mdcopt.tables import format_instance, format_result
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -91,7 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--battery-j", type=_number_or((AUTO, "none")), default=AUTO,
                    help="auto: battery margin x the witness plan's largest UAV energy")
     p.add_argument("--battery-margin", type=float, default=1.5)
-    p.add_argument("--deadline-slack", default="0.5-1.5",
+    p.add_argument("--deadline-slack", default="1-2",
                    help="deadline = witness finish + slack x witness makespan; LO-HI or none")
     p.add_argument("--energy", choices=("constant", "rotary-wing"), default="constant")
     p.add_argument("--fly-power-w", type=float, default=87.0)
@@ -132,6 +132,13 @@ def _config(args: argparse.Namespace) -> ScenarioConfig:
         channel=channel, energy=energy)
 
 
+def _print_result(result: Result, as_json: bool) -> None:
+    if as_json:
+        sys.stdout.write(io.result_to_json(result))
+    else:
+        print(format_result(result))
+
+
 def _cmd_generate(args: argparse.Namespace) -> int:
     try:
         config = _config(args)
@@ -144,7 +151,10 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     if args.output == "-":
         sys.stdout.write(text)
     else:
-        Path(args.output).write_text(text, encoding="utf-8")
+        try:
+            Path(args.output).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"cannot write: {exc.strerror}", source=args.output) from None
         print(f"wrote {args.output}: {instance.name}", file=sys.stderr)
     return EXIT_OK
 
@@ -153,7 +163,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     instance = io.read_instance(args.instance)
     plan = io.read_plan(args.plan, instance)
     result = evaluate(instance, plan, objective=args.objective, allow_drop=args.allow_drop)
-    print(io.result_to_json(result) if args.json else format_result(result), end="\n" * (not args.json))
+    _print_result(result, args.json)
     return EXIT_OK
 
 
@@ -165,7 +175,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     result = solve(instance, method, args.objective)
     if args.output:
         io.write_json(args.output, result.to_dict())
-    print(io.result_to_json(result) if args.json else format_result(result), end="\n" * (not args.json))
+    _print_result(result, args.json)
     return EXIT_OK
 
 

@@ -16,7 +16,7 @@ choices (``paper/scenarios.md`` gives the reasons):
   (split into angular sectors among UAVs that share a depot), each UAV visits its
   tasks nearest-neighbour first with every leg within the link radius. The battery
   is 1.5 x the witness's largest UAV energy (rounded up to 100 J), and each task's
-  deadline is its witness finish time plus a slack drawn from [0.5, 1.5] times the
+  deadline is its witness finish time plus a slack drawn from [1, 2] times the
   witness's makespan (a validity period on the scale of the mission). The
   witness is scored by the evaluator, and generation fails loudly if it breaks
   anything, so every generated scenario has at least one feasible plan.
@@ -30,7 +30,7 @@ Same seed, same bytes.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -77,9 +77,9 @@ class ScenarioConfig:
     sinr_threshold_db: float | None = 5.0
     battery_j: float | str | None = AUTO
     battery_margin: float = 1.5
-    deadline_slack: str = "0.5-1.5"
-    channel: Channel = Channel()
-    energy: EnergyModel = ConstantEnergy()
+    deadline_slack: str = "1-2"
+    channel: Channel = field(default_factory=Channel)
+    energy: EnergyModel = field(default_factory=ConstantEnergy)
 
     def __post_init__(self) -> None:
         if self.tasks < 0:
@@ -148,7 +148,7 @@ def task_positions(rng: np.random.Generator, n: int, distribution: str, L: float
         c = centres[rng.integers(clusters)]
         while True:  # resample instead of clipping, so no task piles up on the boundary
             p = rng.normal(c, 0.05 * L)
-            if (0.0 <= p).all() and (p <= L).all():
+            if (p >= 0.0).all() and (p <= L).all():
                 out[j] = p
                 break
     return out

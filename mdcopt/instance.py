@@ -247,12 +247,13 @@ class Instance:
             raise InputError(f"must be a string, got {self.name!r}", "name")
         if not self.uavs:
             raise InputError("at least one UAV is needed", "uavs")
-        for kind, items in (("uavs", self.uavs), ("tasks", self.tasks)):
+        for kind, ids in (("uavs", [u.id for u in self.uavs]),
+                          ("tasks", [t.id for t in self.tasks])):
             seen: set[str] = set()
-            for k, item in enumerate(items):
-                if item.id in seen:
-                    raise InputError(f"duplicate id {item.id!r}", f"{kind}[{k}].id")
-                seen.add(item.id)
+            for k, item_id in enumerate(ids):
+                if item_id in seen:
+                    raise InputError(f"duplicate id {item_id!r}", f"{kind}[{k}].id")
+                seen.add(item_id)
         if self.coverage_radius_m is not None:
             _check_positive(self.coverage_radius_m, "coverage_radius_m")
         if self.comm_radius_m is not None:

@@ -16,7 +16,15 @@ from pathlib import Path
 from typing import Any
 
 from mdcopt.errors import InputError
-from mdcopt.instance import Channel, ConstantEnergy, EnergyModel, Instance, RotaryWingEnergy, Task, Uav
+from mdcopt.instance import (
+    Channel,
+    ConstantEnergy,
+    EnergyModel,
+    Instance,
+    RotaryWingEnergy,
+    Task,
+    Uav,
+)
 from mdcopt.physics import wavelength_m
 from mdcopt.plan import Plan
 from mdcopt.result import Result
@@ -37,27 +45,29 @@ ENERGY_MODELS = ("constant", "rotary-wing")
 
 
 # ----- low-level JSON -----------------------------------------------------------------
-def _reject_constant(name: str) -> float:
-    raise InputError(f"{name} is not a number JSON allows")
+def _nonfinite(name: str) -> float:
+    # NaN and Infinity are let through to the field checks, which reject them by name.
+    return float(name.replace("Infinity", "inf"))
 
 
 def _pairs_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key, value in pairs:
         if key in out:
-            raise InputError(f"duplicate key {key!r}")
+            raise InputError("duplicate key", key)
         out[key] = value
     return out
 
 
 def load_json(text: str) -> Any:
-    """Parse JSON text strictly (no NaN/Infinity, no duplicate keys)."""
+    """Parse JSON text; duplicate keys are an error, NaN/Infinity reach the field checks."""
     try:
         return json.loads(
-            text, parse_constant=_reject_constant, object_pairs_hook=_pairs_without_duplicates
+            text, parse_constant=_nonfinite, object_pairs_hook=_pairs_without_duplicates
         )
     except json.JSONDecodeError as exc:
-        raise InputError(f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}")
+        raise InputError(
+            f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
 
 
 def _obj(value: Any, path: str) -> dict[str, Any]:

@@ -61,8 +61,8 @@ def rotary_wing_power_w(
     """
     v = np.asarray(speed_mps, dtype=float)
     v0 = mean_induced_velocity_mps
-    parasite = 0.5 * fuselage_drag_ratio * air_density_kgpm3 * rotor_solidity
-    parasite = parasite * rotor_disc_area_m2 * v**3
+    parasite = (0.5 * fuselage_drag_ratio * air_density_kgpm3 * rotor_solidity
+                * rotor_disc_area_m2 * v**3)
     if form == "zeng2019":
         profile = blade_profile_power_w * (1.0 + 3.0 * v**2 / tip_speed_mps**2)
         # sqrt(1 + x^2) - x loses all digits for large x; 1 / (sqrt(1 + x^2) + x) does not.

@@ -7,14 +7,14 @@ import math
 
 import matplotlib
 
-matplotlib.use("Agg")  # noqa: E402 - files only; mdcopt never opens a window
+matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle
 
-from mdcopt.instance import Instance  # noqa: E402
-from mdcopt.result import Result  # noqa: E402
+from mdcopt.instance import Instance
+from mdcopt.result import Result
 
 
 def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,

@@ -70,7 +70,8 @@ def format_result(result: Result) -> str:
         f"energy: {_fmt(result.total_energy_j, 0)} J",
     ]
     if result.bound_s is not None:
-        out.append(f"bound: {_fmt(result.bound_s, 3)} s   gap: {_fmt((result.gap or 0) * 100, 3)} %")
+        gap_pct = _fmt((result.gap or 0.0) * 100, 3)
+        out.append(f"bound: {_fmt(result.bound_s, 3)} s   gap: {gap_pct} %")
     if result.violations:
         kinds: dict[str, int] = {}
         for v in result.violations:

@@ -1,0 +1,91 @@
+"""The command line, tested by calling main()."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mdcopt.cli import main
+
+DATA = Path(__file__).parent / "data"
+EXAMPLE = Path(__file__).parent.parent / "examples" / "demo.json"
+
+RESULT_KEYS = {"instance", "method", "objective", "status", "objective_s", "avg_completion_s",
+               "makespan_s", "total_energy_j", "bound_s", "gap", "routes", "completion_s",
+               "energy_j", "flight_m", "unserved", "violations", "runtime_s"}
+
+
+def test_help_lists_commands(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for command in ("evaluate", "solve", "generate", "demo"):
+        assert command in out
+    for command in ("evaluate", "solve", "generate", "demo", "info"):
+        assert main([command, "--help"]) == 0
+
+
+def test_evaluate_json_is_one_document(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"routes": {"U1": ["T1", "T3"], "U2": ["T2"]}}))
+    assert main(["evaluate", str(DATA / "tiny.json"), str(plan), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert RESULT_KEYS <= set(doc)
+    assert doc["status"] == "feasible"
+    assert doc["routes"] == {"U1": ["T1", "T3"], "U2": ["T2"]}
+    # U1: 50 + 44.72 + 80 m; U2: 50 + 50 m... check one by hand: U2 (100,0)->T2 (70,40)
+    # = 50 m, back 50 m: 10 s flight + 1 s hover = 11 s.
+    assert doc["completion_s"]["U2"] == pytest.approx(11.0)
+
+
+def test_evaluate_table(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"routes": {"U1": ["T1"]}}))
+    assert main(["evaluate", str(DATA / "tiny.json"), str(plan)]) == 0
+    out = capsys.readouterr().out
+    assert "status incomplete" in out
+    assert "unserved (2): T2, T3" in out
+
+
+def test_result_file_is_a_plan(tmp_path, capsys):
+    out = tmp_path / "result.json"
+    assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", str(EXAMPLE), str(out), "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    first = json.loads(out.read_text())
+    assert again["objective_s"] == pytest.approx(first["objective_s"])
+
+
+def test_generate_same_seed_same_bytes(tmp_path, capsys):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    args = ["--tasks", "9", "--uavs", "2", "--takeoff", "edge", "--hover", "10-30"]
+    assert main(["generate", "--seed", "4", "-o", str(a), *args]) == 0
+    assert main(["generate", "--seed", "4", "-o", str(b), *args]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    assert main(["info", str(a)]) == 0
+    assert "2, 9" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "field"), [
+    (["--coverage-radius-m", "50"], "--coverage-radius-m"),
+    (["--noise-w", "-1"], "--noise-w"),
+    (["--hover", "5-1"], "--hover"),
+    (["--uavs", "0"], "--uavs"),
+])
+def test_generate_bad_options(tmp_path, capsys, args, field):
+    assert main(["generate", "--seed", "1", "-o", str(tmp_path / "x.json"), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0]
+
+
+def test_unknown_method_is_a_usage_error(capsys):
+    assert main(["solve", str(EXAMPLE), "--method", "magic"]) == 2
+
+
+def test_demo_writes_route_map(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for method in ("sc-mdc-ta", "cd-mdc-ta"):
+        assert method in out
+        assert json.loads((tmp_path / f"{method}.json").read_text())["method"] == method
+    assert (tmp_path / "routes.png").read_bytes()[:4] == b"\x89PNG"
