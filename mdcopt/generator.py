@@ -116,10 +116,11 @@ def takeoff_points(takeoff: str, uavs: int, area_m: float) -> np.ndarray:
 def covering_radius_m(depots: np.ndarray, area_m: float, minimum_m: float = 1200.0) -> float:
     """Smallest multiple of 10 m, at least ``minimum_m``, that covers the whole area.
 
-    The farthest point from its nearest depot is found on a 5 m grid; adding the grid's
-    half diagonal makes the radius an upper bound for every point of the area.
+    The farthest point from its nearest depot is found on a grid of 5 m (at most 300
+    cells a side); adding the grid's half diagonal makes the radius an upper bound for
+    every point of the area.
     """
-    grid = np.linspace(0.0, area_m, int(area_m / 5.0) + 1)
+    grid = np.linspace(0.0, area_m, min(int(area_m / 5.0), 300) + 1)
     gx, gy = np.meshgrid(grid, grid)
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     nearest = np.full(len(pts), np.inf)
@@ -163,24 +164,25 @@ def witness_plan(instance: Instance) -> Plan:
         If a task is covered by no UAV, or a UAV's tasks cannot be chained within the
         link radius (names ``coverage_radius_m`` or ``comm_radius_m``/``sinr_threshold_db``).
     """
-    m, n = instance.m, instance.n
-    d0 = instance.depot_distance_m(np.arange(m)[:, None], np.arange(n)[None, :])
-    covered = instance.covers(np.arange(m)[:, None], np.arange(n)[None, :])
+    m = instance.m
     routes: list[list[int]] = [[] for _ in range(m)]
     # UAVs that share a depot split its tasks into angular sectors.
     groups: dict[tuple[float, float], list[int]] = {}
     for i in range(m):
         groups.setdefault(tuple(instance.depot_xy[i]), []).append(i)
-    for j in range(n):
-        cand = np.where(covered[:, j])[0]
-        if cand.size == 0:
-            raise InputError(f"task {instance.tasks[j].id} is covered by no UAV",
-                             "coverage_radius_m")
-        i0 = int(cand[np.argmin(d0[cand, j])])
-        members = [i for i in groups[tuple(instance.depot_xy[i0])] if covered[i, j]]
-        dx, dy = instance.task_xy[j] - instance.depot_xy[i0]
-        sector = int((math.atan2(dy, dx) + math.pi) / (2 * math.pi) * len(members))
-        routes[members[min(sector, len(members) - 1)]].append(j)
+    for tasks in _chunks(instance.n):
+        d0 = instance.depot_distance_m(np.arange(m)[:, None], tasks[None, :])
+        covered = instance.covers(np.arange(m)[:, None], tasks[None, :])
+        for k, j in enumerate(tasks.tolist()):
+            cand = np.flatnonzero(covered[:, k])
+            if cand.size == 0:
+                raise InputError(f"task {instance.tasks[j].id} is covered by no UAV",
+                                 "coverage_radius_m")
+            i0 = int(cand[np.argmin(d0[cand, k])])
+            members = [i for i in groups[tuple(instance.depot_xy[i0])] if covered[i, k]]
+            dx, dy = instance.task_xy[j] - instance.depot_xy[i0]
+            sector = int((math.atan2(dy, dx) + math.pi) / (2 * math.pi) * len(members))
+            routes[members[min(sector, len(members) - 1)]].append(j)
     for i in range(m):
         todo = set(routes[i])
         pos = instance.depot_xy[i]
@@ -203,24 +205,32 @@ def witness_plan(instance: Instance) -> Plan:
 
 def _check_single_task_service(instance: Instance) -> None:
     """Each task must be servable alone by some UAV; name the limiting option if not."""
-    ii, jj = np.arange(instance.m)[:, None], np.arange(instance.n)[None, :]
-    d0 = instance.depot_distance_m(ii, jj)
-    finish = d0 / instance.speed_mps[:, None] + instance.transmission_s[None, :]
-    energy = (2 * d0 * instance.fly_energy_per_m_j[:, None]
-              + instance.hover_power_w * instance.transmission_s[None, :])
-    checks = (
-        ("coverage_radius_m", instance.covers(ii, jj)),
-        ("comm_radius_m", within(d0, instance.link_radius_m(ii, jj))),
-        ("deadline_slack", within(finish, instance.deadline_s[None, :])),
-        ("battery_j", within(energy, instance.battery_j[:, None])),
-    )
-    ok = np.ones_like(d0, dtype=bool)
-    for option, passed in checks:
-        ok &= passed
-        dead = np.where(~ok.any(axis=0))[0]
-        if dead.size:
-            raise InputError(
-                f"task {instance.tasks[dead[0]].id} cannot be served by any UAV", option)
+    ii = np.arange(instance.m)[:, None]
+    for tasks in _chunks(instance.n):
+        jj = tasks[None, :]
+        d0 = instance.depot_distance_m(ii, jj)
+        finish = d0 / instance.speed_mps[:, None] + instance.transmission_s[jj]
+        energy = (2 * d0 * instance.fly_energy_per_m_j[:, None]
+                  + instance.hover_power_w * instance.transmission_s[jj])
+        checks = (
+            ("coverage_radius_m", instance.covers(ii, jj)),
+            ("comm_radius_m", within(d0, instance.link_radius_m(ii, jj))),
+            ("deadline_slack", within(finish, instance.deadline_s[jj])),
+            ("battery_j", within(energy, instance.battery_j[:, None])),
+        )
+        ok = np.ones_like(d0, dtype=bool)
+        for option, passed in checks:
+            ok &= passed
+            dead = np.flatnonzero(~ok.any(axis=0))
+            if dead.size:
+                raise InputError(
+                    f"task {instance.tasks[tasks[dead[0]]].id} cannot be served by any UAV",
+                    option)
+
+
+def _chunks(n: int, block: int = 4096) -> list[np.ndarray]:
+    """Task index blocks small enough that an (m, block) array stays a few MiB."""
+    return [np.arange(a, min(a + block, n)) for a in range(0, n, block)]
 
 
 def generate(seed: int, config: ScenarioConfig | None = None, name: str | None = None) -> Instance:

@@ -109,6 +109,15 @@ class ScPolicy:
         unmatched = list(idle)
         while unmatched and pool.count:
             leaders, clones = _leaders(fleet, unmatched)
+            if len(leaders) == 1:  # the common case: no auction, one nearest-first scan
+                i = leaders[0]
+                pick = self._alone(fleet, pool, i, t)
+                if pick is None:
+                    break
+                chosen[i] = pick
+                pool.remove(pick)
+                unmatched = [c for c in unmatched if c != i]
+                continue
             fallback = {i: self._fallback(fleet, pool, i) for i in leaders}
             picks: dict[int, int] = {}
             bidders: list[int] = []
@@ -127,6 +136,22 @@ class ScPolicy:
             if not picks:
                 break
         return chosen
+
+    def _alone(self, fleet: Fleet, pool: TaskPool, i: int, t: float) -> int | None:
+        """The task of UAV i when it is the only bidder: its nearest eligible task, or
+        (literal mode) its nearest task if none passes the quality estimation."""
+        saw_quality = False
+        for ids, _ in pool.candidates(fleet.pos[i], self._radius(fleet, i)):
+            bids = estimate(fleet, np.full(ids.size, i), ids, t)
+            ok = bids.quality & bids.on_time
+            if ok.any():
+                return int(ids[np.argmax(ok)])
+            saw_quality = saw_quality or bool(bids.quality.any())
+        if saw_quality or self.strict:
+            return None
+        ids, _ = next(pool.candidates(fleet.pos[i]))
+        on_time = estimate(fleet, np.array([i]), ids[:1], t).on_time
+        return int(ids[0]) if on_time[0] else None
 
     def _scan(self, fleet: Fleet, pool: TaskPool, i: int, leaders: list[int],
               fallback: dict[int, int | None], t: float) -> tuple[int | None, bool]:
