@@ -29,7 +29,7 @@ def test_evaluate_json_is_one_document(tmp_path, capsys):
     plan.write_text(json.dumps({"routes": {"U1": ["T1", "T3"], "U2": ["T2"]}}))
     assert main(["evaluate", str(DATA / "tiny.json"), str(plan), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert RESULT_KEYS <= set(doc)
+    assert set(doc) >= RESULT_KEYS
     assert doc["status"] == "feasible"
     assert doc["routes"] == {"U1": ["T1", "T3"], "U2": ["T2"]}
     # U1: 50 + 44.72 + 80 m; U2: 50 + 50 m... check one by hand: U2 (100,0)->T2 (70,40)

@@ -126,7 +126,7 @@ task_st = st.tuples(coords, coords, st.floats(0, 30, allow_nan=False))
 def test_adding_a_task_never_lowers_completion(tasks, extra, where):
     inst = make_instance([(0.0, 0.0)], [*tasks, extra])
     route = list(range(len(tasks)))
-    longer = route[:where] + [len(tasks)] + route[where:]
+    longer = [*route[:where], len(tasks), *route[where:]]
     assert (score_route(inst, 0, longer).completion_s
             >= score_route(inst, 0, route).completion_s - 1e-9)
 

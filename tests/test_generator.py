@@ -10,7 +10,13 @@ from mdcopt.demo import BUNDLED, DEMO_CONFIG, DEMO_SEED
 from mdcopt.errors import InputError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import (
-    DISTRIBUTIONS, HOVERS, TAKEOFFS, ScenarioConfig, covering_radius_m, generate, takeoff_points,
+    DISTRIBUTIONS,
+    HOVERS,
+    TAKEOFFS,
+    ScenarioConfig,
+    covering_radius_m,
+    generate,
+    takeoff_points,
     witness_plan,
 )
 
