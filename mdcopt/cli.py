@@ -67,6 +67,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=sorted(METHODS), default="sc-mdc-ta")
     p.add_argument("--strict", action="store_true",
                    help="SC-MDC-TA without the fallback (same as --method sc-mdc-ta-strict)")
+    p.add_argument("--exact", action="store_true", help="same as --method exact")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="seconds for exact (default 60) and ortools (default 5)")
+    p.add_argument("--solver", default="appsi_highs",
+                   help="Pyomo solver for the exact integer models (gurobi, cplex, scip, ...)")
+    p.add_argument("--model", choices=("auto", "routes", "compact"), default="auto",
+                   help="exact formulation: auto, route-based, or the compact teaching model")
+    p.add_argument("--allow-drop", action="store_true",
+                   help="exact/ortools: serve as many tasks as possible, then minimise")
     _add_objective(p)
     p.add_argument("--json", action="store_true", help="print one JSON result document")
     p.add_argument("-o", "--output", help="also write the result document to this file")
@@ -167,12 +176,33 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
+    kind = METHODS[method].kind
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError(f"must be > 0, got {args.time_limit}", "--time-limit", "solve")
+    options: dict[str, object] = {}
+    if kind in ("exact", "incumbent"):
+        if args.time_limit is not None:
+            options["time_limit_s"] = args.time_limit
+        options["allow_drop"] = args.allow_drop
+    elif args.time_limit is not None or args.allow_drop:
+        raise InputError(f"applies to exact and ortools, not {method}",
+                         "--time-limit" if args.time_limit is not None else "--allow-drop",
+                         "solve")
+    if kind == "exact":
+        options["solver"] = args.solver
+        options["model"] = args.model
+    return options
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     instance = io.read_instance(args.instance)
-    method = "sc-mdc-ta-strict" if args.strict and args.method == "sc-mdc-ta" else args.method
-    if args.strict and method != "sc-mdc-ta-strict":
-        raise InputError("--strict applies to sc-mdc-ta only", "--strict", "solve")
-    result = solve(instance, method, args.objective)
+    method = "exact" if args.exact else args.method
+    if args.strict:
+        if method != "sc-mdc-ta":
+            raise InputError("--strict applies to sc-mdc-ta only", "--strict", "solve")
+        method = "sc-mdc-ta-strict"
+    result = solve(instance, method, args.objective, **_solve_options(args, method))
     if args.output:
         io.write_json(args.output, result.to_dict())
     _print_result(result, args.json)

@@ -47,6 +47,10 @@ METHODS: dict[str, Method] = {
                "mdcopt.heuristics.sc_mdc_ta:solve_sc_mdc_ta", (("strict", True),)),
         Method("cd-mdc-ta", "CD-MDC-TA, the paper's closest-distance benchmark",
                "mdcopt.heuristics.cd_mdc_ta:solve_cd_mdc_ta"),
+        Method("ortools", "OR-Tools routing, guided local search (no bound)",
+               "mdcopt.models.routing:solve_ortools", kind="incumbent"),
+        Method("exact", "exact: proven optimum, or best plan with a proven bound",
+               "mdcopt.models.exact:solve_exact", kind="exact"),
     )
 }
 

@@ -1,0 +1,201 @@
+"""The route-based master problem: set partitioning over routes.
+
+For a set R of feasible routes, each flown by a *slot* s (a class of interchangeable
+UAVs with m_s members, or one UAV for the makespan objective):
+
+    avg:       min (1/m) sum_r c_r x_r
+    makespan:  min z,   z >= sum_{r in R_s} c_r x_r     for every slot s (one UAV each)
+    s.t.       sum_{r covers j} x_r = 1                 for every task j (eq. 16e-f)
+               sum_{r in R_s} x_r <= m_s                for every slot s
+               x_r in {0, 1}
+
+Coverage (16a), link (16b), energy (16c) and deadlines (16d) hold inside every route
+(the labeling of :mod:`mdcopt.models.routes` builds only feasible ones), so they need no
+rows here. Two implementations of the same model:
+
+* :class:`MasterLP`, its LP relaxation in highspy, re-solved after each batch of new
+  columns (column generation). Rebuilding a Pyomo model for each of hundreds of LP
+  solves was measured to cost more than the LPs themselves.
+* :func:`build_route_master_model`, the integer model in Pyomo, for the final solve and
+  for readers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import highspy
+import numpy as np
+import pyomo.environ as pyo
+from numpy.typing import NDArray
+
+from mdcopt.models.routes import Route
+from mdcopt.result import Objective
+
+
+@dataclass(frozen=True)
+class Slot:
+    """Who flies a route: ``uavs`` (interchangeable), using data of class ``cls``."""
+
+    cls: int
+    uavs: tuple[int, ...]
+
+
+class MasterLP:
+    """LP relaxation of the route master in highspy, with artificial columns."""
+
+    def __init__(self, n: int, slots: list[Slot], m: int, objective: Objective,
+                 artificial_cost: float):
+        self.n, self.slots, self.m, self.objective = n, slots, m, objective
+        self.h = highspy.Highs()
+        self.h.setOptionValue("output_flag", False)
+        self.h.setOptionValue("primal_feasibility_tolerance", 1e-9)
+        self.h.setOptionValue("dual_feasibility_tolerance", 1e-9)
+        inf = highspy.kHighsInf
+        empty_i, empty_v = np.array([], dtype=np.int32), np.array([], dtype=float)
+        for _ in range(n):
+            self.h.addRow(1.0, 1.0, 0, empty_i, empty_v)
+        for s in slots:
+            self.h.addRow(-inf, float(len(s.uavs)), 0, empty_i, empty_v)
+        if objective == "makespan":
+            for _ in slots:
+                self.h.addRow(-inf, 0.0, 0, empty_i, empty_v)
+            rows = np.arange(n + len(slots), n + 2 * len(slots), dtype=np.int32)
+            self.h.addCol(1.0, 0.0, inf, rows.size, rows, -np.ones(rows.size))
+        self.columns: list[tuple[int, Route]] = []  # (slot, route)
+        self._offset = 1 if objective == "makespan" else 0
+        # Artificial columns (a task left unserved, at a cost above any plan's objective)
+        # keep the LP feasible before it has enough routes.
+        for j in range(n):
+            self.h.addCol(artificial_cost, 0.0, inf, 1, np.array([j], dtype=np.int32),
+                          np.array([1.0]))
+        self._first_route_col = self._offset + n
+        self._known: set[tuple[int, int]] = set()
+
+    def add(self, slot: int, route: Route, local_tasks: NDArray[np.intp]) -> bool:
+        """Add a route column for ``slot``; returns False if that task set is there."""
+        key = (slot, route.mask)
+        if key in self._known:
+            return False
+        self._known.add(key)
+        rows = [int(j) for j in local_tasks] + [self.n + slot]
+        vals = [1.0] * len(local_tasks) + [1.0]
+        if self.objective == "makespan":
+            rows.append(self.n + len(self.slots) + slot)
+            vals.append(route.cost_s)
+            cost = 0.0
+        else:
+            cost = route.cost_s / self.m
+        self.h.addCol(cost, 0.0, highspy.kHighsInf, len(rows), np.array(rows, dtype=np.int32),
+                      np.array(vals))
+        self.columns.append((slot, route))
+        return True
+
+    def solve(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64],
+                             NDArray[np.float64]]:
+        """Solve; returns (objective, task duals, slot duals, makespan weights)."""
+        self.h.run()
+        if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            raise RuntimeError(f"master LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
+        sol = self.h.getSolution()
+        y = np.asarray(sol.row_dual)
+        k = len(self.slots)
+        weights = (-y[self.n + k:self.n + 2 * k] if self.objective == "makespan"
+                   else np.full(k, 1.0 / self.m))
+        return (float(self.h.getInfo().objective_function_value), y[:self.n],
+                y[self.n:self.n + k], np.maximum(weights, 0.0))
+
+    def artificial_total(self) -> float:
+        """How much of the task rows the artificial columns still cover."""
+        values = np.asarray(self.h.getSolution().col_value)
+        return float(values[self._offset:self._first_route_col].sum())
+
+    def set_artificial_cost(self, cost: float) -> None:
+        """Change the artificial columns' cost (phase 1 uses 1, and route costs 0)."""
+        for j in range(self.n):
+            self.h.changeColCost(self._offset + j, cost)
+
+    def zero_route_costs(self) -> None:
+        """Phase 1: route columns cost nothing."""
+        for c in range(self._first_route_col, self._first_route_col + len(self.columns)):
+            self.h.changeColCost(c, 0.0)
+        if self.objective == "makespan":
+            self.h.changeColCost(0, 0.0)
+
+
+def _cover_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
+    return sum(model.x[r] for r in model.covers[j]) + model.dropped[j] == 1
+
+
+def _fleet_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
+    return sum(model.x[r] for r in model.flown_by[s]) <= model.fleet_size[s]
+
+
+def _makespan_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
+    return model.z >= sum(model.cost_s[r] * model.x[r] for r in model.flown_by[s])
+
+
+def _avg_objective(model: pyo.ConcreteModel) -> pyo.Expression:
+    return (sum(model.cost_s[r] * model.x[r] for r in model.R) / model.m_uavs
+            + model.drop_cost * sum(model.dropped[j] for j in model.J))
+
+
+def _makespan_objective(model: pyo.ConcreteModel) -> pyo.Expression:
+    return model.z + model.drop_cost * sum(model.dropped[j] for j in model.J)
+
+
+def build_route_master_model(n: int, m: int, slots: list[Slot],
+                             columns: list[tuple[int, Route]], objective: Objective,
+                             drop_cost: float | None = None) -> pyo.ConcreteModel:
+    """The integer route master as a Pyomo model (see the module docstring).
+
+    Parameters
+    ----------
+    n, m
+        Numbers of tasks and UAVs.
+    slots
+        Who flies the routes.
+    columns
+        (slot index, route) pairs.
+    objective
+        ``"avg"`` or ``"makespan"``.
+    drop_cost
+        If given, tasks may stay unserved (``dropped[j] = 1``) at this cost each; a cost
+        above any plan's objective makes the model serve as many tasks as possible first.
+    """
+    model = pyo.ConcreteModel(name="route_master")
+    model.J = pyo.RangeSet(0, n - 1, doc="tasks")
+    model.S = pyo.RangeSet(0, len(slots) - 1, doc="slots: classes of UAVs (avg) or UAVs")
+    model.R = pyo.RangeSet(0, len(columns) - 1, doc="routes")
+    model.m_uavs = pyo.Param(initialize=m, doc="number of UAVs m")
+    model.drop_cost = pyo.Param(initialize=drop_cost or 0.0, doc="cost of an unserved task, s")
+    model.cost_s = pyo.Param(model.R, initialize={r: c.cost_s for r, (_, c) in enumerate(columns)},
+                             doc="completion time of route r (depot to depot), s")
+    model.fleet_size = pyo.Param(model.S, initialize={s: len(sl.uavs) for s, sl in
+                                                      enumerate(slots)}, doc="UAVs in slot s")
+    covers: dict[int, list[int]] = {j: [] for j in range(n)}
+    flown_by: dict[int, list[int]] = {s: [] for s in range(len(slots))}
+    for r, (s, route) in enumerate(columns):
+        flown_by[s].append(r)
+        for j in route.tasks:
+            covers[j].append(r)
+    model.covers = covers
+    model.flown_by = flown_by
+    model.x = pyo.Var(model.R, domain=pyo.Binary, doc="route r is flown")
+    model.dropped = pyo.Var(model.J, domain=pyo.Binary, doc="task j is left unserved")
+    if drop_cost is None:
+        model.dropped.fix(0)
+    model.every_task_once_16ef = pyo.Constraint(model.J, rule=_cover_rule,
+                                                doc="each task served exactly once (16e-f)")
+    model.fleet = pyo.Constraint(model.S, rule=_fleet_rule,
+                                 doc="at most one route per UAV of the slot")
+    if objective == "makespan":
+        model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
+        model.makespan_def = pyo.Constraint(model.S, rule=_makespan_rule,
+                                            doc="z >= completion time of each UAV, s")
+        model.objective = pyo.Objective(rule=_makespan_objective, sense=pyo.minimize,
+                                        doc="makespan, s")
+    else:
+        model.objective = pyo.Objective(rule=_avg_objective, sense=pyo.minimize,
+                                        doc="mean completion time over all m UAVs (16), s")
+    return model

@@ -1,0 +1,388 @@
+"""Routes of one UAV class: their data, and the labeling that prices and enumerates them.
+
+A *class* is a group of UAVs that are interchangeable (same depot, speed, altitude,
+battery, coverage); a route of the class can be flown by any of its members. For a
+class, :class:`ClassData` holds the tasks it may serve and the leg times, energies and
+allowed arcs among them; :func:`label_routes` finds elementary routes
+
+* whose reduced cost ``w * c(route) - sum(pi_j) - mu`` is below a threshold, where
+  ``c`` is the route's completion time (pricing: threshold 0), or
+* all of them, one per task set, with reduced cost up to a gap (enumeration, which
+  proves optimality; see :mod:`mdcopt.models.exact`).
+
+Deadlines, battery (with the return home) and the link radius are enforced while
+extending a route, so every route found is feasible. Labels at the same task are
+compared by dominance: fewer tasks visited (a subset), lower reduced cost, earlier,
+less energy used. A completion bound prunes labels that cannot reach the threshold.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mdcopt.instance import Instance, within
+
+EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Route:
+    """A route of a class: task indices (of the instance) in visiting order."""
+
+    cls: int
+    tasks: tuple[int, ...]
+    cost_s: float  # completion time, s
+    mask: int  # bitmask over the class's local task indices
+
+
+@dataclass
+class ClassData:
+    """What the labeling needs to know about one UAV class."""
+
+    uavs: list[int]
+    tasks: NDArray[np.intp]  # instance indices of the tasks the class can serve
+    out_s: NDArray[np.float64]  # depot -> task flight time, s
+    back_s: NDArray[np.float64]  # task -> depot flight time, s
+    leg_s: NDArray[np.float64]  # task -> task flight time, s
+    tran_s: NDArray[np.float64]
+    latest_finish_s: NDArray[np.float64]  # deadlines (inf where none)
+    out_j: NDArray[np.float64]  # depot -> task energy incl. hover at the task, J
+    leg_j: NDArray[np.float64]  # task -> task energy incl. hover at the head, J
+    back_j: NDArray[np.float64]
+    battery_j: float
+    fly_power_w: float  # energy per second of flight, W
+    hover_w: float
+    out_ok: NDArray[np.bool_]  # link: depot -> task allowed
+    leg_ok: NDArray[np.bool_]  # link: task -> task allowed
+    timed: bool = field(default=False)
+    powered: bool = field(default=False)
+
+    @property
+    def size(self) -> int:
+        """Number of tasks the class can serve."""
+        return int(self.tasks.size)
+
+
+def uav_classes(instance: Instance) -> list[list[int]]:
+    """Groups of interchangeable UAVs, in order of their first member."""
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for i, u in enumerate(instance.uavs):
+        key = (u.x, u.y, u.speed_mps, u.altitude_m, float(instance.battery_j[i]),
+               float(instance.coverage_m[i]))
+        groups.setdefault(key, []).append(i)
+    return list(groups.values())
+
+
+def class_data(instance: Instance, uavs: list[int]) -> ClassData:
+    """Build the class's data; tasks it cannot serve even alone are left out."""
+    i = uavs[0]
+    v = instance.speed_mps[i]
+    per_m = instance.fly_energy_per_m_j[i]
+    hover = instance.hover_power_w
+    all_tasks = np.arange(instance.n)
+    d0 = instance.depot_distance_m(i, all_tasks)
+    tran = instance.transmission_s
+    deadline = instance.deadline_s
+    battery = float(instance.battery_j[i])
+    alone_ok = (instance.covers(i, all_tasks)
+                & within(d0 / v + tran, deadline)  # the direct flight is the earliest
+                & within(2 * d0 * per_m + hover * tran, battery))  # and the cheapest
+    tasks = np.flatnonzero(alone_ok)
+    xy = instance.task_xy[tasks]
+    dd = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    link = np.asarray(instance.link_radius_m(i, tasks), dtype=float).reshape(-1)
+    d0 = d0[tasks]
+    leg_ok = within(dd, link[None, :])
+    np.fill_diagonal(leg_ok, False)
+    return ClassData(
+        uavs=uavs, tasks=tasks, out_s=d0 / v, back_s=d0 / v, leg_s=dd / v,
+        tran_s=tran[tasks], latest_finish_s=deadline[tasks],
+        out_j=d0 * per_m + hover * tran[tasks], leg_j=dd * per_m + hover * tran[tasks][None, :],
+        back_j=d0 * per_m, battery_j=battery, fly_power_w=float(instance.fly_power_w[i]),
+        hover_w=float(hover), out_ok=within(d0, link), leg_ok=leg_ok,
+        timed=bool(np.isfinite(deadline[tasks]).any()), powered=math.isfinite(battery),
+    )
+
+
+def route_cost_s(data: ClassData, local: list[int]) -> float:
+    """Completion time of a route given by local task indices."""
+    t = data.out_s[local[0]] + data.tran_s[local[0]]
+    for a, b in zip(local, local[1:], strict=False):
+        t += data.leg_s[a, b] + data.tran_s[b]
+    return float(t + data.back_s[local[-1]])
+
+
+class LabelLimit(Exception):
+    """The labeling created more labels than it was allowed to."""
+
+
+def label_routes(
+    data: ClassData,
+    cls: int,
+    duals: NDArray[np.float64],
+    mu: float,
+    weight: float = 1.0,
+    threshold: float = -1e-7,
+    enumerate_all: bool = False,
+    max_cost_s: float = math.inf,
+    max_labels: int = 2_000_000,
+    keep_per_node: int | None = None,
+) -> list[tuple[float, Route]]:
+    """Elementary routes of class ``cls`` with reduced cost <= ``threshold``.
+
+    Parameters
+    ----------
+    data
+        The class.
+    cls
+        Its index (recorded in the routes).
+    duals
+        pi_j for the class's tasks (local order), already in objective units.
+    mu
+        The dual of the class's fleet-size row (<= 0).
+    weight
+        Multiplies the completion time in the reduced cost (lambda_i for makespan).
+    threshold
+        Keep routes whose reduced cost is at most this.
+    enumerate_all
+        Dominance only between labels of the same task set, so that every task set
+        with a route below the threshold is returned, with its cheapest route.
+        Otherwise labels of subsets dominate too (pricing).
+    max_cost_s
+        Routes with a longer completion time are not wanted.
+    max_labels
+        Raise :class:`LabelLimit` past this many labels.
+    keep_per_node
+        Heuristic pricing: keep only this many best labels per task and extension
+        round. ``None`` is exact.
+
+    Returns
+    -------
+    list of (reduced cost, Route)
+        One route per task set (its best), sorted by reduced cost.
+    """
+    k = data.size
+    if k == 0:
+        return []
+    # Completion bound: each unvisited task can add at most its 'profit' to the gain.
+    min_in = np.minimum(data.out_s, np.where(data.leg_ok, data.leg_s, np.inf).min(axis=0,
+                        initial=np.inf))
+    profit = np.maximum(0.0, duals - weight * (min_in + data.tran_s))
+    total_profit = float(profit.sum())
+    min_back = float(data.back_s.min())
+
+    # Label columns: node, mask, time, energy, partial reduced cost, spent profit, parent.
+    node: list[int] = []
+    mask: list[int] = []
+    time_s: list[float] = []
+    energy_j: list[float] = []
+    cost: list[float] = []
+    spent: list[float] = []
+    parent: list[int] = []
+    buckets: list[dict[int, list[int]] | list[int]] = [
+        {} if enumerate_all else [] for _ in range(k)]
+
+    def dominated(b: int, msk: int, t: float, e: float, r: float) -> bool:
+        group = buckets[b].get(msk, []) if enumerate_all else buckets[b]  # type: ignore[union-attr]
+        for q in group:
+            if (cost[q] <= r + EPS and (not data.timed or time_s[q] <= t + EPS)
+                    and (not data.powered or energy_j[q] <= e + EPS)
+                    and (enumerate_all or mask[q] & ~msk == 0)):
+                return True
+        return False
+
+    def insert(b: int, msk: int, t: float, e: float, r: float, sp: float, par: int) -> int:
+        q = len(node)
+        node.append(b)
+        mask.append(msk)
+        time_s.append(t)
+        energy_j.append(e)
+        cost.append(r)
+        spent.append(sp)
+        parent.append(par)
+        if enumerate_all:
+            buckets[b].setdefault(msk, []).append(q)  # type: ignore[union-attr]
+        else:
+            buckets[b].append(q)  # type: ignore[union-attr]
+        if q >= max_labels:
+            raise LabelLimit(f"more than {max_labels} labels")
+        return q
+
+    alive: set[int] = set()
+    best: dict[int, tuple[float, int]] = {}
+
+    def consider(q: int) -> None:
+        rc = cost[q] + weight * data.back_s[node[q]] - mu
+        if rc <= threshold and time_s[q] + data.back_s[node[q]] <= max_cost_s + EPS:
+            if mask[q] not in best or rc < best[mask[q]][0]:
+                best[mask[q]] = (rc, q)
+
+    frontier: list[int] = []
+    for b in range(k):
+        if not data.out_ok[b]:
+            continue
+        t = data.out_s[b] + data.tran_s[b]
+        e = data.out_j[b]
+        if t > data.latest_finish_s[b] + EPS:
+            continue
+        if data.powered and e + data.back_j[b] > data.battery_j + EPS:
+            continue
+        r = weight * t - duals[b]
+        q = insert(b, 1 << b, t, e, r, profit[b], -1)
+        frontier.append(q)
+        alive.add(q)
+        consider(q)
+
+    while frontier:
+        new: list[int] = []
+        for q in frontier:
+            if q not in alive:
+                continue
+            a, msk, t0, e0, r0, sp0 = node[q], mask[q], time_s[q], energy_j[q], cost[q], spent[q]
+            # Even collecting every remaining profit cannot reach the threshold: prune.
+            if r0 - (total_profit - sp0) + weight * min_back - mu > threshold + EPS:
+                continue
+            for b in np.flatnonzero(data.leg_ok[a]).tolist():
+                bit = 1 << b
+                if msk & bit:
+                    continue
+                t = t0 + data.leg_s[a, b] + data.tran_s[b]
+                if t > data.latest_finish_s[b] + EPS or t + data.back_s[b] > max_cost_s + EPS:
+                    continue
+                e = e0 + data.leg_j[a, b]
+                if data.powered and e + data.back_j[b] > data.battery_j + EPS:
+                    continue
+                r = r0 + weight * (data.leg_s[a, b] + data.tran_s[b]) - duals[b]
+                sp = sp0 + profit[b]
+                if r - (total_profit - sp) + weight * min_back - mu > threshold + EPS:
+                    continue
+                if dominated(b, msk | bit, t, e, r):
+                    continue
+                nq = insert(b, msk | bit, t, e, r, sp, q)
+                new.append(nq)
+                alive.add(nq)
+                consider(nq)
+        if keep_per_node is not None:
+            per: dict[int, list[int]] = {}
+            for q in new:
+                per.setdefault(node[q], []).append(q)
+            new = [q for group in per.values()
+                   for q in sorted(group, key=cost.__getitem__)[:keep_per_node]]
+        frontier = new
+
+    out: list[tuple[float, Route]] = []
+    for msk, (rc, q) in best.items():
+        local: list[int] = []
+        while q != -1:
+            local.append(node[q])
+            q = parent[q]
+        local.reverse()
+        out.append((rc, Route(cls, tuple(int(data.tasks[x]) for x in local),
+                              route_cost_s(data, local), msk)))
+    out.sort(key=lambda item: (item[0], item[1].tasks))
+    return out
+
+
+SUBSET_DP_MAX_TASKS = 20
+"""Classes that can serve at most this many tasks get the full subset DP (2^k k floats)."""
+
+
+def subset_sums(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``out[S] = sum of values[b] for the bits b of S``, for all 2^k sets, by doubling."""
+    out = np.zeros(1)
+    for v in values:
+        out = np.concatenate([out, out + v])
+    return out
+
+
+class SubsetTable:
+    """The cheapest feasible route of a class for *every* task set (Held-Karp DP).
+
+    ``cost_s[S]`` is the least completion time of a route that visits exactly the set S
+    (a bitmask over the class's tasks) within deadlines, battery and link radius (inf
+    if none). Deadlines only bound finish times from above, and for a given set the
+    energy grows with the time flown, so for a given set and last task the earliest
+    route dominates all others: one value per (set, last task) is exact.
+    """
+
+    def __init__(self, data: ClassData):
+        k = data.size
+        self.data = data
+        full = 1 << k
+        self.tran_sum = subset_sums(data.tran_s)  # hover time of each set, s
+        popcount = subset_sums(np.ones(k)).astype(np.int8)
+        finish = np.full((full, k), np.inf)  # earliest finish at the last task j
+        self._pred = np.full((full, k), -1, dtype=np.int8)
+        singles = 1 << np.arange(k)
+        finish[singles, np.arange(k)] = np.where(data.out_ok, data.out_s + data.tran_s, np.inf)
+        leg = np.where(data.leg_ok, data.leg_s, np.inf)  # (from, to)
+        for size in range(1, k + 1):
+            sets = np.flatnonzero(popcount == size)
+            finish[sets] = self._feasible(finish[sets], sets)
+            if size == k:
+                break
+            for j in range(k):
+                open_ = sets[(sets >> j) & 1 == 0]
+                if open_.size == 0:
+                    continue
+                cand = finish[open_] + leg[:, j][None, :]
+                arg = np.argmin(cand, axis=1)
+                best = cand[np.arange(open_.size), arg] + data.tran_s[j]
+                target = open_ | (1 << j)
+                better = best < finish[target, j]
+                finish[target[better], j] = best[better]
+                self._pred[target[better], j] = arg[better]
+        finish += data.back_s[None, :]
+        self.last = np.argmin(finish, axis=1).astype(np.int8)
+        self.cost_s = finish[np.arange(full), self.last]
+        self.cost_s[0] = np.inf
+        del finish
+
+    def _feasible(self, finish: np.ndarray, sets: np.ndarray) -> np.ndarray:
+        """Drop (set, last) states that break a deadline or cannot get home."""
+        data = self.data
+        finish = np.where(finish <= data.latest_finish_s[None, :] + EPS, finish, np.inf)
+        if data.powered:
+            tran = self.tran_sum[sets][:, None]
+            energy = (data.fly_power_w * (finish - tran + data.back_s[None, :])
+                      + data.hover_w * tran)
+            finish = np.where(energy <= data.battery_j + EPS, finish, np.inf)
+        return finish
+
+    def route(self, mask: int) -> list[int]:
+        """The cheapest route visiting ``mask``, as local task indices."""
+        j = int(self.last[mask])
+        out = []
+        while mask:
+            out.append(j)
+            prev = int(self._pred[mask, j])
+            mask &= ~(1 << j)
+            j = prev
+        return out[::-1]
+
+    def reduced_costs(self, duals: NDArray[np.float64], mu: float, weight: float
+                      ) -> NDArray[np.float64]:
+        """``weight * c(S) - sum_{j in S} pi_j - mu`` for every set S."""
+        # Sets without a feasible route stay at +inf, also where the weight is 0.
+        scaled = np.where(np.isfinite(self.cost_s), weight * self.cost_s, np.inf)
+        return scaled - subset_sums(duals) - mu
+
+    def routes_below(self, cls: int, duals: NDArray[np.float64], mu: float, weight: float,
+                     threshold: float, limit: int | None = None,
+                     max_cost_s: float = math.inf) -> list[tuple[float, Route]]:
+        """Routes (one per set) with reduced cost <= ``threshold``, most negative first."""
+        rc = self.reduced_costs(duals, mu, weight)
+        sets = np.flatnonzero((rc <= threshold) & (self.cost_s <= max_cost_s + EPS))
+        if limit is not None and sets.size > limit:
+            sets = sets[np.argpartition(rc[sets], limit)[:limit]]
+        sets = sets[np.lexsort((sets, rc[sets]))]
+        out = []
+        for s in sets.tolist():
+            local = self.route(s)
+            out.append((float(rc[s]), Route(cls, tuple(int(self.data.tasks[b]) for b in local),
+                                            route_cost_s(self.data, local), s)))
+        return out

@@ -1,0 +1,164 @@
+"""OR-Tools routing: the incumbent plan for the exact solver, and a method of its own.
+
+This is the only module of mdcopt that imports ortools (its API moves between
+versions). The instance maps onto the routing model as follows:
+
+* nodes 0..n-1 are the tasks, node n+i the depot of UAV i (start and end of vehicle i);
+* the arc cost of vehicle i is the flight time of the leg plus the transmission at its
+  tail, so a route's cost is its completion time (objective ``avg``); ``makespan``
+  adds a global span cost on the time dimension;
+* coverage: ``VehicleVar(task).SetValues([-1] + allowed)`` (``SetAllowedVehiclesForIndex``
+  raises a TypeError from Python in ortools 9.15);
+* deadlines: the cumul of the time dimension at a task is its arrival; its maximum is
+  the deadline minus the transmission time;
+* battery: an energy dimension with per-vehicle capacity;
+* link radius: arcs removed with ``NextVar(i).RemoveValue(j)`` (for every vehicle) or
+  forbidden per vehicle by a constraint where UAV altitudes differ.
+
+All floats become integers in :func:`_scaled` alone: transit times and energies are
+rounded up, limits down, so OR-Tools' plans are feasible in the real numbers too. The
+plan is re-scored by the evaluator; OR-Tools' own objective is never reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+from mdcopt.evaluator import evaluate
+from mdcopt.instance import Instance, within
+from mdcopt.plan import Plan
+from mdcopt.result import Objective, Result
+
+TIME_SCALE = 1000.0  # integer units per second
+ENERGY_SCALE = 10.0  # integer units per joule
+_BIG = 2**52
+
+
+def _scaled(value: float | np.ndarray, scale: float, up: bool) -> np.ndarray:
+    """The one float-to-integer conversion: ceil for costs, floor for limits."""
+    x = np.asarray(value, dtype=float) * scale
+    x = np.where(np.isfinite(x), x, _BIG)
+    out = np.ceil(x - 1e-9) if up else np.floor(x + 1e-9)
+    return np.minimum(out, _BIG).astype(np.int64)
+
+
+def incumbent_budget_s(n: int, time_limit_s: float) -> float:
+    """OR-Tools' share of an exact solve: 0.5 s + 50 ms a task, at most a tenth of the
+    limit and 10 s."""
+    return min(10.0, 0.5 + 0.05 * n, max(0.5, 0.1 * time_limit_s))
+
+
+def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
+                   allow_drop: bool = False, initial: list[list[int]] | None = None,
+                   ) -> list[list[int]] | None:
+    """Routes (task indices per UAV) found by OR-Tools, or ``None`` if it found none."""
+    n, m = instance.n, instance.m
+    if n == 0:
+        return [[] for _ in range(m)]
+    xy = np.vstack([instance.task_xy, instance.depot_xy])
+    dist = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    tran = np.concatenate([instance.transmission_s, np.zeros(m)])
+    depots = [n + i for i in range(m)]
+    manager = pywrapcp.RoutingIndexManager(n + m, m, depots, depots)
+    routing = pywrapcp.RoutingModel(manager)
+    solver = routing.solver()
+
+    time_cb, energy_cb = [], []
+    for i in range(m):
+        leg_time = _scaled(dist / instance.speed_mps[i] + tran[:, None], TIME_SCALE, up=True)
+        leg_energy = _scaled(dist * instance.fly_energy_per_m_j[i]
+                             + instance.hover_power_w * tran[:, None], ENERGY_SCALE, up=True)
+
+        def t_cb(a: int, b: int, table: np.ndarray = leg_time) -> int:
+            return int(table[manager.IndexToNode(a), manager.IndexToNode(b)])
+
+        def e_cb(a: int, b: int, table: np.ndarray = leg_energy) -> int:
+            return int(table[manager.IndexToNode(a), manager.IndexToNode(b)])
+
+        time_cb.append(routing.RegisterTransitCallback(t_cb))
+        energy_cb.append(routing.RegisterTransitCallback(e_cb))
+        routing.SetArcCostEvaluatorOfVehicle(time_cb[i], i)
+
+    horizon = int(min(_BIG, _scaled(
+        (2 * dist.max() * n) / instance.speed_mps.min() + tran.sum() + 1.0, TIME_SCALE, True)))
+    routing.AddDimensionWithVehicleTransits(time_cb, 0, horizon, True, "time")
+    time_dim = routing.GetDimensionOrDie("time")
+    if objective == "makespan":
+        time_dim.SetGlobalSpanCostCoefficient(100)
+    for j in range(n):
+        if math.isfinite(instance.deadline_s[j]):
+            latest = _scaled(instance.deadline_s[j] - instance.transmission_s[j], TIME_SCALE, False)
+            time_dim.CumulVar(manager.NodeToIndex(j)).SetMax(int(max(latest, 0)))
+    if np.isfinite(instance.battery_j).any():
+        capacity = [int(c) for c in _scaled(instance.battery_j, ENERGY_SCALE, up=False)]
+        routing.AddDimensionWithVehicleTransitAndCapacity(energy_cb, 0, capacity, True, "energy")
+
+    ii, jj = np.arange(m)[:, None], np.arange(n)[None, :]
+    covered = instance.covers(ii, jj)
+    link = instance.link_radius_m(ii, jj)  # (m, n): the longest leg into task j for UAV i
+    for j in range(n):
+        index = manager.NodeToIndex(j)
+        allowed = [int(i) for i in np.flatnonzero(covered[:, j])]
+        routing.VehicleVar(index).SetValues([-1, *allowed])
+        if allow_drop:
+            routing.AddDisjunction([index], int(horizon) * 10)
+    for i in range(m):
+        start = routing.Start(i)
+        for j in np.flatnonzero(~within(dist[n + i, :n], link[i])):
+            routing.NextVar(start).RemoveValue(manager.NodeToIndex(int(j)))
+    for a in range(n):
+        too_long = ~within(dist[a, :n][None, :], link)  # (m, n)
+        for b in np.flatnonzero(too_long.all(axis=0)):
+            if b != a:
+                routing.NextVar(manager.NodeToIndex(a)).RemoveValue(manager.NodeToIndex(int(b)))
+        for b in np.flatnonzero(too_long.any(axis=0) & ~too_long.all(axis=0)):
+            is_arc = solver.IsEqualCstVar(routing.NextVar(manager.NodeToIndex(a)),
+                                          manager.NodeToIndex(int(b)))
+            for i in np.flatnonzero(too_long[:, b]):
+                on_uav = solver.IsEqualCstVar(routing.VehicleVar(manager.NodeToIndex(a)), int(i))
+                solver.Add(is_arc + on_uav <= 1)
+
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
+    params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
+    if initial is not None:
+        routing.CloseModelWithParameters(params)
+        assignment = routing.ReadAssignmentFromRoutes(initial, True)
+        solution = routing.SolveFromAssignmentWithParameters(assignment, params)
+    else:
+        solution = routing.SolveWithParameters(params)
+    if solution is None:
+        return None
+    routes: list[list[int]] = []
+    for i in range(m):
+        index = solution.Value(routing.NextVar(routing.Start(i)))
+        route = []
+        while not routing.IsEnd(index):
+            route.append(manager.IndexToNode(index))
+            index = solution.Value(routing.NextVar(index))
+        routes.append(route)
+    return routes
+
+
+def solve_ortools(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
+                  allow_drop: bool = False) -> Result:
+    """OR-Tools routing alone (guided local search for ``time_limit_s``), scored by the
+    evaluator. Its plans carry no bound: the status is at best ``feasible``."""
+    start = time.perf_counter()
+    routes = ortools_routes(instance, objective, time_limit_s, allow_drop)
+    runtime = time.perf_counter() - start
+    if routes is None:
+        empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
+                         objective=objective, method="ortools", allow_drop=allow_drop,
+                         runtime_s=runtime)
+        from mdcopt.evaluator import with_status
+
+        return with_status(empty, "no_solution", "OR-Tools found no plan in the time limit")
+    return evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
+                    method="ortools", allow_drop=allow_drop, runtime_s=runtime)
