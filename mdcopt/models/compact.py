@@ -244,6 +244,8 @@ def set_plan(model: pyo.ConcreteModel, routes: list[list[int]]) -> None:
     for var in model.t.values():
         var.set_value(0.0)
     for k, route in enumerate(routes, start=1):
+        if not route:
+            continue
         nodes = [DEPOT, *[j + 1 for j in route], DEPOT]
         clock = 0.0
         for a, b in zip(nodes, nodes[1:], strict=False):

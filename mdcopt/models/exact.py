@@ -31,7 +31,13 @@ from mdcopt.evaluator import evaluate, with_status
 from mdcopt.instance import Instance, within
 from mdcopt.models.route_master import MasterLP, Slot, build_route_master_model
 from mdcopt.models.routes import (
-    SUBSET_DP_MAX_TASKS, ClassData, LabelLimit, Route, SubsetTable, class_data, label_routes,
+    SUBSET_DP_MAX_TASKS,
+    ClassData,
+    LabelLimit,
+    Route,
+    SubsetTable,
+    class_data,
+    label_routes,
     uav_classes,
 )
 from mdcopt.plan import Plan
@@ -117,6 +123,9 @@ class _Clock:
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start
+
+    def deadline(self) -> float:
+        return self.start + self.limit_s
 
 
 def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: float = 60.0,
@@ -207,7 +216,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
 
     classes = uav_classes(instance)
     datas = [class_data(instance, c) for c in classes]
-    tables = [SubsetTable(d) if d.size <= SUBSET_DP_MAX_TASKS else None for d in datas]
+    tables = [SubsetTable(d) if 0 < d.size <= SUBSET_DP_MAX_TASKS else None for d in datas]
     stats.notes.extend(f"class {c[0] + 1}: {d.size} tasks, "
                        f"{'subset DP' if t is not None else 'labeling'}"
                        for c, d, t in zip(classes, datas, tables, strict=True))
@@ -377,7 +386,8 @@ def _price(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
                                            float(weights[s]), -1e-7, limit=PRICE_COLUMNS)
             else:
                 found = label_routes(data, slot.cls, pi[data.tasks], float(mu[s]),
-                                     weight=float(weights[s]), keep_per_node=keep)
+                                     weight=float(weights[s]), keep_per_node=keep,
+                                     deadline=clock.deadline())
             minima.append(found[0][0] if found else 0.0)
             for _, route in found[:PRICE_COLUMNS]:
                 added += lp.add(s, route, np.asarray(route.tasks))
@@ -410,7 +420,7 @@ def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
         found = label_routes(data, slot.cls, pi[data.tasks], float(mu[s]),
                              weight=float(weights[s]), threshold=threshold,
                              enumerate_all=True, max_cost_s=max_cost + 1e-9,
-                             max_labels=ENUMERATION_LABELS)
+                             max_labels=ENUMERATION_LABELS, deadline=clock.deadline())
         out.extend((s, route) for _, route in found)
         if clock.left() <= 0:
             raise LabelLimit("time limit during the enumeration")

@@ -128,10 +128,14 @@ def _cover_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
 
 
 def _fleet_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
+    if not model.flown_by[s]:
+        return pyo.Constraint.Skip
     return sum(model.x[r] for r in model.flown_by[s]) <= model.fleet_size[s]
 
 
 def _makespan_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
+    if not model.flown_by[s]:
+        return pyo.Constraint.Skip
     return model.z >= sum(model.cost_s[r] * model.x[r] for r in model.flown_by[s])
 
 

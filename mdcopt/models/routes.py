@@ -19,6 +19,7 @@ less energy used. A completion bound prunes labels that cannot reach the thresho
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -131,6 +132,7 @@ def label_routes(
     max_cost_s: float = math.inf,
     max_labels: int = 2_000_000,
     keep_per_node: int | None = None,
+    deadline: float | None = None,
 ) -> list[tuple[float, Route]]:
     """Elementary routes of class ``cls`` with reduced cost <= ``threshold``.
 
@@ -159,6 +161,8 @@ def label_routes(
     keep_per_node
         Heuristic pricing: keep only this many best labels per task and extension
         round. ``None`` is exact.
+    deadline
+        A ``time.perf_counter()`` value; raise :class:`LabelLimit` when it passes.
 
     Returns
     -------
@@ -210,6 +214,8 @@ def label_routes(
             buckets[b].append(q)  # type: ignore[union-attr]
         if q >= max_labels:
             raise LabelLimit(f"more than {max_labels} labels")
+        if deadline is not None and q % 4096 == 0 and time.perf_counter() > deadline:
+            raise LabelLimit("time limit during labeling")
         return q
 
     alive: set[int] = set()
@@ -368,7 +374,9 @@ class SubsetTable:
                       ) -> NDArray[np.float64]:
         """``weight * c(S) - sum_{j in S} pi_j - mu`` for every set S."""
         # Sets without a feasible route stay at +inf, also where the weight is 0.
-        scaled = np.where(np.isfinite(self.cost_s), weight * self.cost_s, np.inf)
+        scaled = np.full_like(self.cost_s, np.inf)
+        finite = np.isfinite(self.cost_s)
+        scaled[finite] = weight * self.cost_s[finite]
         return scaled - subset_sums(duals) - mu
 
     def routes_below(self, cls: int, duals: NDArray[np.float64], mu: float, weight: float,

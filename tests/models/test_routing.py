@@ -1,0 +1,34 @@
+"""OR-Tools routing: constraints as the adapter maps them, and the evaluator's word."""
+
+from mdcopt.generator import ScenarioConfig, generate
+from mdcopt.instance import Task, Uav
+from mdcopt.models.routing import solve_ortools
+
+from ..conftest import make_instance
+from .test_exact import tiny
+
+
+def test_ortools_plan_breaks_nothing_where_it_finds_one():
+    for seed in range(6):
+        instance = tiny(seed)
+        result = solve_ortools(instance, "avg", time_limit_s=0.5)
+        assert result.status in ("feasible", "no_solution")
+        assert result.violations == []
+        assert result.bound_s is None  # OR-Tools proves nothing
+
+
+def test_ortools_respects_coverage_and_link():
+    uavs = [Uav("U1", 0, 0, speed_mps=10.0, coverage_radius_m=60.0), Uav("U2", 200, 0,
+                                                                          speed_mps=10.0)]
+    tasks = [Task("T1", 50, 0, 0), Task("T2", 150, 0, 0)]
+    inst = make_instance(uavs, tasks, comm_radius_m=120.0)
+    result = solve_ortools(inst, "avg", time_limit_s=0.5)
+    assert result.status == "feasible"
+    assert result.routes["U2"] == ["T2"] or "T2" not in result.routes["U1"]
+
+
+def test_ortools_makespan_balances():
+    inst = generate(0, ScenarioConfig(tasks=20, takeoff="center"))
+    avg = solve_ortools(inst, "avg", time_limit_s=1.0)
+    span = solve_ortools(inst, "makespan", time_limit_s=1.0)
+    assert span.makespan_s <= avg.makespan_s + 1e-9
