@@ -1,7 +1,8 @@
 """``mdcopt demo``: the main job on the bundled example.
 
 Prints the instance's figures, solves it with every registered method, prints one
-comparison table, and writes the route maps and the result documents to a folder.
+comparison table with each method's gap to the exact solver's proven bound, and writes
+the route maps and the result documents to a folder.
 """
 
 from __future__ import annotations
@@ -39,8 +40,14 @@ def run_demo(instance_path: str | None, out: Path) -> int:
     instance = io.read_instance(instance_path) if instance_path else demo_instance()
     print(format_instance(instance))
     print()
-    results = [solve(instance, name) for name in METHODS]
-    print(format_comparison(results))
+    options = {"ortools": {"time_limit_s": 2.0}, "exact": {"time_limit_s": 60.0}}
+    results = [solve(instance, name, **options.get(name, {})) for name in METHODS]
+    exact = next(r for r in results if r.method == "exact")
+    print(format_comparison(results, bound_s=exact.bound_s))
+    if exact.status == "optimal":
+        print(f"\nexact: proven optimal, average completion {exact.objective_s:.3f} s")
+    else:
+        print(f"\nexact: {exact.status}; bound {exact.bound_s} s ({exact.message})")
     out.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 5.4), squeeze=False)
     for ax, result in zip(axes[0], results, strict=True):

@@ -85,13 +85,21 @@ def format_result(result: Result) -> str:
     return "\n".join(out)
 
 
-def format_comparison(results: Sequence[Result]) -> str:
-    """One row per method: status, avg completion, makespan, energy, gap, violations."""
-    rows = [
-        (r.method, r.status, _fmt(r.avg_completion_s, 2), _fmt(r.makespan_s, 2),
-         _fmt(r.total_energy_j, 0), "-" if r.gap is None else f"{100 * r.gap:.2f} %",
-         str(len(r.violations)), str(len(r.unserved)), f"{r.runtime_s:.3f}")
-        for r in results
-    ]
-    return table(("method", "status", "avg_s", "makespan_s", "energy_j", "gap", "violations",
-                  "unserved", "runtime_s"), rows)
+def gap_to_bound(result: Result, bound_s: float | None) -> float | None:
+    """(objective - bound) / objective for a plan that breaks nothing, else None."""
+    if bound_s is None or not result.feasible or not result.objective_s:
+        return None
+    return (result.objective_s - bound_s) / result.objective_s
+
+
+def format_comparison(results: Sequence[Result], bound_s: float | None = None) -> str:
+    """One row per method: status, avg completion, makespan, energy, gap to ``bound_s``
+    (the best proven bound, e.g. the exact optimum), violations."""
+    rows = []
+    for r in results:
+        gap = gap_to_bound(r, bound_s)
+        rows.append((r.method, r.status, _fmt(r.avg_completion_s, 2), _fmt(r.makespan_s, 2),
+                     _fmt(r.total_energy_j, 0), "-" if gap is None else f"{100 * gap:.2f} %",
+                     str(len(r.violations)), str(len(r.unserved)), f"{r.runtime_s:.3f}"))
+    return table(("method", "status", "avg_s", "makespan_s", "energy_j", "gap_to_bound",
+                  "violations", "unserved", "runtime_s"), rows)

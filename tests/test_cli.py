@@ -89,3 +89,34 @@ def test_demo_writes_route_map(tmp_path, capsys):
         assert method in out
         assert json.loads((tmp_path / f"{method}.json").read_text())["method"] == method
     assert (tmp_path / "routes.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_solve_exact_json(capsys):
+    assert main(["solve", str(DATA / "golden_1.json"), "--exact", "--json",
+                 "--time-limit", "30"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["method"] == "exact" and doc["status"] == "optimal"
+    assert doc["bound_s"] == pytest.approx(doc["objective_s"], rel=1e-9)
+    assert doc["gap"] == pytest.approx(0.0, abs=1e-9)
+    golden = json.loads((DATA / "golden_optima.json").read_text())["golden_1"]["avg"]
+    assert doc["objective_s"] == pytest.approx(golden, rel=1e-9)
+
+
+def test_solve_exact_makespan_and_compact(capsys):
+    assert main(["solve", str(DATA / "tiny.json"), "--exact", "--objective", "makespan",
+                 "--model", "compact", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["status"] == "optimal" and doc["objective"] == "makespan"
+
+
+def test_solve_option_errors(capsys):
+    assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "--time-limit", "3"]) == 2
+    assert "--time-limit" in capsys.readouterr().err
+    assert main(["solve", str(EXAMPLE), "--exact", "--time-limit", "-1"]) == 2
+    assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "--strict"]) == 2
+
+
+def test_unknown_pyomo_solver_is_reported(capsys):
+    code = main(["solve", str(DATA / "tiny.json"), "--exact", "--solver", "no-such-solver"])
+    assert code == 1
+    assert "no-such-solver" in capsys.readouterr().err

@@ -26,6 +26,7 @@ scales.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import replace
@@ -248,7 +249,7 @@ def set_plan(model: pyo.ConcreteModel, routes: list[list[int]]) -> None:
             continue
         nodes = [DEPOT, *[j + 1 for j in route], DEPOT]
         clock = 0.0
-        for a, b in zip(nodes, nodes[1:], strict=False):
+        for a, b in itertools.pairwise(nodes):
             model.x[k, a, b].set_value(1)
             if b != DEPOT:
                 clock += _leg_m(model, k, a, b) / inst.speed_mps[k - 1] + inst.transmission_s[b - 1]

@@ -182,7 +182,8 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
 
 def _is_plain_tsp(instance: Instance) -> bool:
     """One UAV, every task covered, no deadlines and no link limit that binds."""
-    if not np.isinf(instance.deadline_s).all() or not instance.covers(0, np.arange(instance.n)).all():
+    tasks = np.arange(instance.n)
+    if not np.isinf(instance.deadline_s).all() or not instance.covers(0, tasks).all():
         return False
     link = instance.link_radius_m(0, np.arange(instance.n))
     xy = np.vstack([instance.task_xy, instance.depot_xy])
@@ -192,7 +193,7 @@ def _is_plain_tsp(instance: Instance) -> bool:
 
 def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solver: str,
                   allow_drop: bool, dropped_upfront: list[int], stats: ExactStats) -> Result:
-    from mdcopt.models.routing import incumbent_budget_s, ortools_routes
+    from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_routes
 
     n, m = instance.n, instance.m
     drop = allow_drop or bool(dropped_upfront)
@@ -202,7 +203,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
     incumbent_obj = math.inf
     if n:
         routes = ortools_routes(instance, objective, incumbent_budget_s(n, clock.limit_s),
-                                allow_drop=drop)
+                                allow_drop=drop, initial=heuristic_start(instance))
         if routes is not None:
             scored = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
                               allow_drop=drop)
@@ -285,14 +286,35 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
         if gap <= 1e-9 * max(1.0, abs(incumbent_obj)) and not drop:
             return _finish(instance, objective, incumbent, lower, True, clock, stats, drop_cost,
                            drop)
-        try:
-            enumerated = _enumerate(lp, slots, datas, tables, gap, incumbent_obj, objective,
-                                    clock)
-            stats.enumerated = len(enumerated)
-            columns = _merge(columns, enumerated)
-            proven_columns = True
-        except LabelLimit as exc:
-            stats.notes.append(f"enumeration stopped: {exc}; solving over the generated routes")
+        for attempt in range(4):
+            try:
+                enumerated = _enumerate(lp, slots, datas, tables, gap, incumbent_obj,
+                                        objective, clock)
+                stats.enumerated = len(enumerated)
+                columns = _merge(columns, enumerated)
+                proven_columns = True
+                break
+            except LabelLimit as exc:
+                if attempt == 3 or clock.left() <= 0 or "time limit" in str(exc):
+                    stats.notes.append(f"enumeration stopped: {exc}; solving over the "
+                                       "generated routes")
+                    break
+            # Too many routes within the gap: the cheapest ones (by reduced cost) often
+            # hold a better plan, which shrinks the gap for the next try.
+            best = _enumerate(lp, slots, datas, tables, gap, incumbent_obj, objective, clock,
+                              limit=ENUMERATION_COLUMNS // (4 * len(slots)))
+            columns = _merge(columns, best)
+            better = _restricted_ip(instance, objective, slots, datas, columns, incumbent,
+                                    clock, solver, stats)
+            if better is None or better[1] >= incumbent_obj - 1e-9 * max(1.0, incumbent_obj):
+                stats.notes.append("enumeration too large and no better plan among the "
+                                   "cheapest routes; solving over the generated routes")
+                break
+            incumbent, incumbent_obj = better
+            gap = incumbent_obj - lower
+            if gap <= 1e-9 * max(1.0, abs(incumbent_obj)):
+                return _finish(instance, objective, incumbent, lower, True, clock, stats,
+                               drop_cost, drop)
     elif converged and lp.artificial_total() > 1e-7 and not allow_drop:
         stats.notes.append("the LP needs unserved tasks: no feasible plan may exist")
 
@@ -402,8 +424,10 @@ def _price(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
 
 def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
                tables: list[SubsetTable | None], gap: float, upper: float,
-               objective: Objective, clock: _Clock) -> list[tuple[int, Route]]:
-    """Every route whose reduced cost is at most ``gap`` at the final duals."""
+               objective: Objective, clock: _Clock, limit: int | None = None
+               ) -> list[tuple[int, Route]]:
+    """Every route whose reduced cost is at most ``gap`` at the final duals; with
+    ``limit``, only the ``limit`` cheapest of each subset-table slot (no proof)."""
     _, pi, mu, weights = lp.solve()
     out: list[tuple[int, Route]] = []
     max_cost = upper if objective == "makespan" else math.inf
@@ -412,10 +436,12 @@ def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
         data, table = datas[slot.cls], tables[slot.cls]
         if table is not None:
             found = table.routes_below(slot.cls, pi[data.tasks], float(mu[s]), float(weights[s]),
-                                       threshold, max_cost_s=max_cost + 1e-9)
-            if len(out) + len(found) > ENUMERATION_COLUMNS:
+                                       threshold, limit=limit, max_cost_s=max_cost + 1e-9)
+            if limit is None and len(out) + len(found) > ENUMERATION_COLUMNS:
                 raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes within the gap")
             out.extend((s, route) for _, route in found)
+            continue
+        if limit is not None:
             continue
         found = label_routes(data, slot.cls, pi[data.tasks], float(mu[s]),
                              weight=float(weights[s]), threshold=threshold,

@@ -28,6 +28,7 @@ import highspy
 import numpy as np
 import pyomo.environ as pyo
 from numpy.typing import NDArray
+from pyomo.common.tee import capture_output
 
 from mdcopt.models.routes import Route
 from mdcopt.result import Objective
@@ -47,7 +48,8 @@ class MasterLP:
     def __init__(self, n: int, slots: list[Slot], m: int, objective: Objective,
                  artificial_cost: float):
         self.n, self.slots, self.m, self.objective = n, slots, m, objective
-        self.h = highspy.Highs()
+        with capture_output(capture_fd=True):  # highspy prints a banner when constructed
+            self.h = highspy.Highs()
         self.h.setOptionValue("output_flag", False)
         self.h.setOptionValue("primal_feasibility_tolerance", 1e-9)
         self.h.setOptionValue("dual_feasibility_tolerance", 1e-9)

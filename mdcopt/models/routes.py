@@ -18,6 +18,7 @@ less energy used. A completion bound prunes labels that cannot reach the thresho
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -112,12 +113,12 @@ def class_data(instance: Instance, uavs: list[int]) -> ClassData:
 def route_cost_s(data: ClassData, local: list[int]) -> float:
     """Completion time of a route given by local task indices."""
     t = data.out_s[local[0]] + data.tran_s[local[0]]
-    for a, b in zip(local, local[1:], strict=False):
+    for a, b in itertools.pairwise(local):
         t += data.leg_s[a, b] + data.tran_s[b]
     return float(t + data.back_s[local[-1]])
 
 
-class LabelLimit(Exception):
+class LabelLimit(Exception):  # noqa: N818 - a limit, not an error
     """The labeling created more labels than it was allowed to."""
 
 
@@ -218,14 +219,13 @@ def label_routes(
             raise LabelLimit("time limit during labeling")
         return q
 
-    alive: set[int] = set()
     best: dict[int, tuple[float, int]] = {}
 
     def consider(q: int) -> None:
         rc = cost[q] + weight * data.back_s[node[q]] - mu
-        if rc <= threshold and time_s[q] + data.back_s[node[q]] <= max_cost_s + EPS:
-            if mask[q] not in best or rc < best[mask[q]][0]:
-                best[mask[q]] = (rc, q)
+        fits = rc <= threshold and time_s[q] + data.back_s[node[q]] <= max_cost_s + EPS
+        if fits and (mask[q] not in best or rc < best[mask[q]][0]):
+            best[mask[q]] = (rc, q)
 
     frontier: list[int] = []
     for b in range(k):
@@ -240,14 +240,11 @@ def label_routes(
         r = weight * t - duals[b]
         q = insert(b, 1 << b, t, e, r, profit[b], -1)
         frontier.append(q)
-        alive.add(q)
         consider(q)
 
     while frontier:
         new: list[int] = []
         for q in frontier:
-            if q not in alive:
-                continue
             a, msk, t0, e0, r0, sp0 = node[q], mask[q], time_s[q], energy_j[q], cost[q], spent[q]
             # Even collecting every remaining profit cannot reach the threshold: prune.
             if r0 - (total_profit - sp0) + weight * min_back - mu > threshold + EPS:
@@ -270,7 +267,6 @@ def label_routes(
                     continue
                 nq = insert(b, msk | bit, t, e, r, sp, q)
                 new.append(nq)
-                alive.add(nq)
                 consider(nq)
         if keep_per_node is not None:
             per: dict[int, list[int]] = {}

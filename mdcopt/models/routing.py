@@ -28,7 +28,7 @@ import time
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from mdcopt.evaluator import evaluate
+from mdcopt.evaluator import evaluate, with_status
 from mdcopt.instance import Instance, within
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
@@ -50,6 +50,17 @@ def incumbent_budget_s(n: int, time_limit_s: float) -> float:
     """OR-Tools' share of an exact solve: 0.5 s + 50 ms a task, at most a tenth of the
     limit and 10 s."""
     return min(10.0, 0.5 + 0.05 * n, max(0.5, 0.1 * time_limit_s))
+
+
+def heuristic_start(instance: Instance) -> list[list[int]] | None:
+    """SC-MDC-TA-strict's plan, if it serves every task: a first solution for OR-Tools,
+    whose own construction heuristics can fail under tight deadlines."""
+    from mdcopt.heuristics.sc_mdc_ta import solve_sc_mdc_ta
+
+    seed = solve_sc_mdc_ta(instance, strict=True)
+    if not seed.feasible:
+        return None
+    return [[instance.task_index[t] for t in seed.routes[u.id]] for u in instance.uavs]
 
 
 def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
@@ -83,8 +94,8 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
         energy_cb.append(routing.RegisterTransitCallback(e_cb))
         routing.SetArcCostEvaluatorOfVehicle(time_cb[i], i)
 
-    horizon = int(min(_BIG, _scaled(
-        (2 * dist.max() * n) / instance.speed_mps.min() + tran.sum() + 1.0, TIME_SCALE, True)))
+    horizon = int(_scaled((2 * dist.max() * n) / instance.speed_mps.min() + tran.sum() + 1.0,
+                          TIME_SCALE, True))
     routing.AddDimensionWithVehicleTransits(time_cb, 0, horizon, True, "time")
     time_dim = routing.GetDimensionOrDie("time")
     if objective == "makespan":
@@ -92,7 +103,7 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
     for j in range(n):
         if math.isfinite(instance.deadline_s[j]):
             latest = _scaled(instance.deadline_s[j] - instance.transmission_s[j], TIME_SCALE, False)
-            time_dim.CumulVar(manager.NodeToIndex(j)).SetMax(int(max(latest, 0)))
+            time_dim.CumulVar(manager.NodeToIndex(j)).SetMax(max(int(latest), 0))
     if np.isfinite(instance.battery_j).any():
         capacity = [int(c) for c in _scaled(instance.battery_j, ENERGY_SCALE, up=False)]
         routing.AddDimensionWithVehicleTransitAndCapacity(energy_cb, 0, capacity, True, "energy")
@@ -108,18 +119,18 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
             routing.AddDisjunction([index], int(horizon) * 10)
     for i in range(m):
         start = routing.Start(i)
-        for j in np.flatnonzero(~within(dist[n + i, :n], link[i])):
-            routing.NextVar(start).RemoveValue(manager.NodeToIndex(int(j)))
+        for j in np.flatnonzero(~within(dist[n + i, :n], link[i])).tolist():
+            routing.NextVar(start).RemoveValue(manager.NodeToIndex(j))
     for a in range(n):
         too_long = ~within(dist[a, :n][None, :], link)  # (m, n)
-        for b in np.flatnonzero(too_long.all(axis=0)):
+        for b in np.flatnonzero(too_long.all(axis=0)).tolist():
             if b != a:
-                routing.NextVar(manager.NodeToIndex(a)).RemoveValue(manager.NodeToIndex(int(b)))
-        for b in np.flatnonzero(too_long.any(axis=0) & ~too_long.all(axis=0)):
+                routing.NextVar(manager.NodeToIndex(a)).RemoveValue(manager.NodeToIndex(b))
+        for b in np.flatnonzero(too_long.any(axis=0) & ~too_long.all(axis=0)).tolist():
             is_arc = solver.IsEqualCstVar(routing.NextVar(manager.NodeToIndex(a)),
-                                          manager.NodeToIndex(int(b)))
-            for i in np.flatnonzero(too_long[:, b]):
-                on_uav = solver.IsEqualCstVar(routing.VehicleVar(manager.NodeToIndex(a)), int(i))
+                                          manager.NodeToIndex(b))
+            for i in np.flatnonzero(too_long[:, b]).tolist():
+                on_uav = solver.IsEqualCstVar(routing.VehicleVar(manager.NodeToIndex(a)), i)
                 solver.Add(is_arc + on_uav <= 1)
 
     params = pywrapcp.DefaultRoutingSearchParameters()
@@ -148,17 +159,17 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
 
 def solve_ortools(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
                   allow_drop: bool = False) -> Result:
-    """OR-Tools routing alone (guided local search for ``time_limit_s``), scored by the
-    evaluator. Its plans carry no bound: the status is at best ``feasible``."""
+    """OR-Tools routing alone (guided local search for ``time_limit_s``, started from
+    SC-MDC-TA-strict's plan where that serves every task), scored by the evaluator. Its
+    plans carry no bound: the status is at best ``feasible``."""
     start = time.perf_counter()
-    routes = ortools_routes(instance, objective, time_limit_s, allow_drop)
+    routes = ortools_routes(instance, objective, time_limit_s, allow_drop,
+                            initial=heuristic_start(instance))
     runtime = time.perf_counter() - start
     if routes is None:
         empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
                          objective=objective, method="ortools", allow_drop=allow_drop,
                          runtime_s=runtime)
-        from mdcopt.evaluator import with_status
-
         return with_status(empty, "no_solution", "OR-Tools found no plan in the time limit")
     return evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
                     method="ortools", allow_drop=allow_drop, runtime_s=runtime)

@@ -81,7 +81,8 @@ def _tour(model: pyo.ConcreteModel) -> list[int]:
         if (model.x[a, b].value or 0.0) > 0.5:
             adjacent[a].append(b)
             adjacent[b].append(a)
-    order, prev, cur = [], -1, 0
+    order: list[int] = []
+    prev, cur = -1, 0
     while True:
         nxt = next(w for w in adjacent[cur] if w != prev) if prev != -1 else adjacent[cur][0]
         if nxt == 0:
