@@ -115,6 +115,32 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="print an instance's figures")
     p.add_argument("instance", help="instance JSON file")
 
+    p = sub.add_parser("reproduce", help="run the paper's experiments (Section IV) with gaps",
+                       description="Sweep the 12 cells of the paper's four families over "
+                                   "seeds and methods into DIR/results.csv, then write "
+                                   "DIR/summary.md and DIR/figures/.")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--seeds", type=int, default=None, help="seeds per cell (default 30)")
+    p.add_argument("--quick", action="store_true",
+                   help="2 seeds, exact 10 s, OR-Tools 1 s: a few minutes")
+    p.add_argument("--methods", default=None,
+                   help="comma-separated (default sc-mdc-ta,cd-mdc-ta,ortools,exact)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="exact solver's limit per scenario (default 60 s)")
+    p.add_argument("--ortools-time", type=float, default=None, metavar="S",
+                   help="OR-Tools' limit per scenario (default 5 s)")
+    p.add_argument("--tasks", type=int, default=None, help="n per scenario (default 50)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local",
+                   help="run on a Dask cluster (a scheduler address, or 'local')")
+    p.add_argument("--resume", action="store_true", help="complete an interrupted sweep")
+    p.add_argument("--no-gap-curve", action="store_true",
+                   help="skip the gap-versus-n curve (n = 5 ... 30)")
+    p.add_argument("--no-report", action="store_true", help="do not write summary and figures")
+
+    p = sub.add_parser("report", help="rebuild summary.md and figures from DIR/results.csv")
+    p.add_argument("directory", metavar="DIR")
+
     p = sub.add_parser("demo", help="run the methods on the bundled example")
     p.add_argument("--instance", help="another instance file instead of the bundled example")
     p.add_argument("--out", default="mdcopt-demo", help="folder for the route map and results")
@@ -214,6 +240,46 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from mdcopt.experiments.report import report
+    from mdcopt.experiments.sweep import DEFAULT_METHODS, SweepConfig, sweep
+
+    methods = tuple(m for m in (args.methods or ",".join(DEFAULT_METHODS)).split(",") if m)
+    for m in methods:
+        if m not in METHODS:
+            raise InputError(f"unknown method {m!r} (known: {', '.join(METHODS)})",
+                             "--methods", "reproduce")
+    for name in ("seeds", "tasks", "workers"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise InputError(f"must be >= 1, got {value}", f"--{name}", "reproduce")
+    for name in ("time_limit", "ortools_time"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"must be > 0, got {value}", f"--{name.replace('_', '-')}",
+                             "reproduce")
+    overrides = {"seeds": args.seeds, "methods": methods, "time_limit_s": args.time_limit,
+                 "ortools_s": args.ortools_time, "tasks": args.tasks, "workers": args.workers,
+                 "dask": args.dask, "resume": args.resume, "gap_curve": not args.no_gap_curve}
+    if args.quick:
+        config = SweepConfig.quick(**overrides)
+    else:
+        config = SweepConfig(**{k: v for k, v in overrides.items() if v is not None})
+    out = Path(args.out)
+    written = sweep(out, config)
+    print(f"{written} runs written to {out / 'results.csv'}", file=sys.stderr)
+    if not args.no_report:
+        print(f"report: {report(out)}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from mdcopt.experiments.report import report
+
+    print(report(Path(args.directory)))
+    return EXIT_OK
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from mdcopt.demo import run_demo
 
@@ -221,7 +287,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
-            "info": _cmd_info, "demo": _cmd_demo}
+            "info": _cmd_info, "reproduce": _cmd_reproduce, "report": _cmd_report,
+            "demo": _cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -40,8 +40,9 @@ def run_demo(instance_path: str | None, out: Path) -> int:
     instance = io.read_instance(instance_path) if instance_path else demo_instance()
     print(format_instance(instance))
     print()
-    options = {"ortools": {"time_limit_s": 2.0}, "exact": {"time_limit_s": 60.0}}
-    results = [solve(instance, name, **options.get(name, {})) for name in METHODS]
+    options: dict[str, dict[str, float]] = {"ortools": {"time_limit_s": 2.0},
+                                            "exact": {"time_limit_s": 60.0}}
+    results = [solve(instance, name, "avg", **options.get(name, {})) for name in METHODS]
     exact = next(r for r in results if r.method == "exact")
     print(format_comparison(results, bound_s=exact.bound_s))
     if exact.status == "optimal":

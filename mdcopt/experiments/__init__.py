@@ -1,0 +1,1 @@
+"""Reproducing the paper's experiments (Section IV) with optimality gaps."""

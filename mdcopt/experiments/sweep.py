@@ -1,0 +1,196 @@
+"""``mdcopt reproduce``: the sweep over the paper's cells, seeds and methods.
+
+One code path decides what runs (:func:`plan_jobs`) and what is written
+(:func:`sweep`); the executor is a local process pool or a Dask cluster, nothing else
+differs. A job is one scenario (cell, seed) with the methods still missing for it;
+the exact solver runs first, so that the heuristics' gaps to its bound are known
+when their rows are written.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from mdcopt.experiments.families import CELLS, GAP_CURVE, Cell, cell_seed
+from mdcopt.experiments.results import ResultsWriter, key_of, read_rows
+from mdcopt.generator import generate
+from mdcopt.registry import METHODS, solve
+from mdcopt.result import Result
+
+DEFAULT_METHODS = ("sc-mdc-ta", "cd-mdc-ta", "ortools", "exact")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """What a sweep runs. ``quick``: 2 seeds, exact 10 s, OR-Tools 1 s."""
+
+    seeds: int = 30
+    methods: tuple[str, ...] = DEFAULT_METHODS
+    time_limit_s: float = 60.0
+    ortools_s: float = 5.0
+    tasks: int = 50
+    workers: int = os.cpu_count() or 1
+    dask: str | None = None
+    resume: bool = False
+    gap_curve: bool = True
+
+    @classmethod
+    def quick(cls, **overrides: Any) -> SweepConfig:
+        """Few seeds and short limits: a few minutes on two cores."""
+        base: dict[str, Any] = {"seeds": 2, "time_limit_s": 10.0, "ortools_s": 1.0}
+        base.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**base)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One scenario and the methods to run on it."""
+
+    cell: Cell
+    seed: int
+    methods: tuple[str, ...]
+    tasks: int
+    time_limit_s: float
+    ortools_s: float
+    known_bound_s: float | None = None
+
+
+def cells(config: SweepConfig) -> tuple[Cell, ...]:
+    """The paper's 12 cells, and the gap-versus-n curve's where asked for."""
+    return (*CELLS, *GAP_CURVE) if config.gap_curve else CELLS
+
+
+def plan_jobs(config: SweepConfig, done: list[dict[str, str]]) -> list[Job]:
+    """Every (cell, seed) with the methods not yet in ``done``."""
+    finished = {key_of(r) for r in done}
+    bounds: dict[tuple[str, str, int], float] = {}
+    for r in done:
+        if r["bound_s"]:
+            k = (r["family"], r["cell"], int(r["seed"]))
+            bounds[k] = max(bounds.get(k, -math.inf), float(r["bound_s"]))
+    jobs = []
+    for cell in cells(config):
+        for seed in range(config.seeds):
+            todo = tuple(m for m in config.methods
+                         if (cell.family, cell.cell, seed, m) not in finished)
+            # The exact solver first: its bound scores the others.
+            todo = tuple(sorted(todo, key=lambda m: METHODS[m].kind != "exact"))
+            if todo:
+                jobs.append(Job(cell, seed, todo, config.tasks, config.time_limit_s,
+                                config.ortools_s, bounds.get((cell.family, cell.cell, seed))))
+    return jobs
+
+
+def _row(job: Job, result: Result, n: int, m: int, best_bound: float | None) -> dict[str, Any]:
+    obj = result.avg_completion_s
+    gap = None
+    if best_bound is not None and obj and not result.unserved:
+        gap = (obj - best_bound) / obj
+    return {
+        "family": job.cell.family, "cell": job.cell.cell, "seed": job.seed, "n": n, "m": m,
+        "method": result.method, "objective_s": obj, "makespan_s": result.makespan_s,
+        "energy_j": result.total_energy_j, "status": result.status, "bound_s": result.bound_s,
+        "gap_to_best_bound": gap, "violations": len(result.violations),
+        "runtime_s": round(result.runtime_s, 4), "unserved": len(result.unserved),
+        "instance": result.instance,
+        "routes": json.dumps(result.routes, separators=(",", ":")),
+    }
+
+
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Generate the job's scenario and run its methods; the rows to write."""
+    instance = generate(cell_seed(job.cell, job.seed), job.cell.config(job.tasks))
+    results = []
+    for method in job.methods:
+        kind = METHODS[method].kind
+        options: dict[str, Any] = {}
+        if kind == "exact":
+            options["time_limit_s"] = job.time_limit_s
+        elif kind == "incumbent":
+            options["time_limit_s"] = job.ortools_s
+        results.append(solve(instance, method, "avg", **options))
+    bounds = [r.bound_s for r in results if r.bound_s is not None]
+    if job.known_bound_s is not None:
+        bounds.append(job.known_bound_s)
+    best = max(bounds) if bounds else None
+    return [_row(job, r, instance.n, instance.m, best) for r in results]
+
+
+@contextmanager
+def _executor(config: SweepConfig) -> Iterator[tuple[Callable[[Job], Any],
+                                                     Callable[[list[Any]], Iterator[Any]]]]:
+    """(submit, as_completed) of a process pool or a Dask cluster."""
+    if config.dask is None:
+        pool = ProcessPoolExecutor(max_workers=config.workers, mp_context=get_context("spawn"))
+        try:
+            yield (lambda job: pool.submit(run_job, job)), as_completed
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+        return
+    from distributed import Client, LocalCluster
+    from distributed import as_completed as dask_completed
+
+    cluster = None
+    if config.dask == "local":
+        cluster = LocalCluster(n_workers=config.workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(config.dask)
+    try:
+        yield (lambda job: client.submit(run_job, job, pure=False)), dask_completed
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def sweep(out: Path, config: SweepConfig, progress: bool | None = None) -> int:
+    """Run the sweep into ``out/results.csv``; returns how many runs were written.
+
+    Without ``config.resume`` an existing results.csv is an error (nothing is
+    overwritten); with it, finished (family, cell, seed, method) rows are kept and
+    skipped.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.csv"
+    done = read_rows(path)
+    if done and not config.resume:
+        from mdcopt.errors import InputError
+
+        raise InputError("exists; pass --resume to complete it", source=str(path))
+    jobs = plan_jobs(config, done)
+    finished = {key_of(r) for r in done}
+    writer = ResultsWriter(path)
+    total = sum(len(j.methods) for j in jobs)
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit="run", disable=not (sys.stderr.isatty() if progress is None
+                                                     else progress))
+    written = 0
+    try:
+        with _executor(config) as (submit, completed):
+            futures: list[Future[Any]] = [submit(job) for job in jobs]
+            for future in completed(futures):
+                for row in future.result():
+                    key = key_of(row)
+                    if key in finished:  # never twice, whatever the executor retried
+                        continue
+                    writer.write(row)
+                    finished.add(key)
+                    written += 1
+                    bar.update(1)
+    finally:
+        bar.close()
+        writer.close()
+    return written
