@@ -36,6 +36,7 @@ import numpy as np
 
 from mdcopt.errors import InputError
 from mdcopt.evaluator import evaluate, score_route
+from mdcopt.feasibility import alone_checks, task_blocks
 from mdcopt.instance import Channel, ConstantEnergy, EnergyModel, Instance, Task, Uav, within
 from mdcopt.plan import Plan
 
@@ -170,7 +171,7 @@ def witness_plan(instance: Instance) -> Plan:
     groups: dict[tuple[float, float], list[int]] = {}
     for i in range(m):
         groups.setdefault(tuple(instance.depot_xy[i]), []).append(i)
-    for tasks in _chunks(instance.n):
+    for tasks in task_blocks(instance.n):
         d0 = instance.depot_distance_m(np.arange(m)[:, None], tasks[None, :])
         covered = instance.covers(np.arange(m)[:, None], tasks[None, :])
         for k, j in enumerate(tasks.tolist()):
@@ -205,32 +206,17 @@ def witness_plan(instance: Instance) -> Plan:
 
 def _check_single_task_service(instance: Instance) -> None:
     """Each task must be servable alone by some UAV; name the limiting option if not."""
-    ii = np.arange(instance.m)[:, None]
-    for tasks in _chunks(instance.n):
-        jj = tasks[None, :]
-        d0 = instance.depot_distance_m(ii, jj)
-        finish = d0 / instance.speed_mps[:, None] + instance.transmission_s[jj]
-        energy = (2 * d0 * instance.fly_energy_per_m_j[:, None]
-                  + instance.hover_power_w * instance.transmission_s[jj])
-        checks = (
-            ("coverage_radius_m", instance.covers(ii, jj)),
-            ("comm_radius_m", within(d0, instance.link_radius_m(ii, jj))),
-            ("deadline_slack", within(finish, instance.deadline_s[jj])),
-            ("battery_j", within(energy, instance.battery_j[:, None])),
-        )
-        ok = np.ones_like(d0, dtype=bool)
-        for option, passed in checks:
+    for tasks in task_blocks(instance.n):
+        c = alone_checks(instance, tasks=tasks)
+        ok = np.ones_like(c.covered)
+        for option, passed in (("coverage_radius_m", c.covered), ("comm_radius_m", c.link_direct),
+                               ("deadline_slack", c.on_time), ("battery_j", c.charged)):
             ok &= passed
             dead = np.flatnonzero(~ok.any(axis=0))
             if dead.size:
                 raise InputError(
                     f"task {instance.tasks[tasks[dead[0]]].id} cannot be served by any UAV",
                     option)
-
-
-def _chunks(n: int, block: int = 4096) -> list[np.ndarray]:
-    """Task index blocks small enough that an (m, block) array stays a few MiB."""
-    return [np.arange(a, min(a + block, n)) for a in range(0, n, block)]
 
 
 def generate(seed: int, config: ScenarioConfig | None = None, name: str | None = None) -> Instance:

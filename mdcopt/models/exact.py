@@ -28,7 +28,8 @@ import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.evaluator import evaluate, with_status
-from mdcopt.instance import Instance, within
+from mdcopt.feasibility import alone_checks, task_blocks
+from mdcopt.instance import Instance
 from mdcopt.models.route_master import MasterLP, Slot, build_route_master_model
 from mdcopt.models.routes import (
     SUBSET_DP_MAX_TASKS,
@@ -54,24 +55,18 @@ ENUMERATION_COLUMNS = 300_000
 
 def infeasibility_reason(instance: Instance) -> tuple[str, list[int]] | None:
     """A cheap proof that some tasks cannot be served, with those tasks, or None."""
-    ii = np.arange(instance.m)[:, None]
     bad: dict[str, list[int]] = {}
-    for j in range(instance.n):
-        d0 = instance.depot_distance_m(ii[:, 0], j)
-        covered = instance.covers(ii[:, 0], j)
-        on_time = within(d0 / instance.speed_mps + instance.transmission_s[j],
-                         instance.deadline_s[j])
-        charged = within(2 * d0 * instance.fly_energy_per_m_j
-                         + instance.hover_power_w * instance.transmission_s[j],
-                         instance.battery_j)
-        if not covered.any():
-            bad.setdefault("covered by no UAV", []).append(j)
-        elif not (covered & on_time).any():
-            bad.setdefault("deadline missed by every covering UAV even flying straight there",
-                           []).append(j)
-        elif not (covered & on_time & charged).any():
-            bad.setdefault("battery too small for the round trip of every covering UAV",
-                           []).append(j)
+    for tasks in task_blocks(instance.n):
+        c = alone_checks(instance, tasks=tasks)
+        for k, j in enumerate(tasks.tolist()):
+            if not c.covered[:, k].any():
+                bad.setdefault("covered by no UAV", []).append(j)
+            elif not (c.covered & c.on_time)[:, k].any():
+                bad.setdefault("deadline missed by every covering UAV even flying straight "
+                               "there", []).append(j)
+            elif not c.servable[:, k].any():
+                bad.setdefault("battery too small for the round trip of every covering UAV",
+                               []).append(j)
     if not bad:
         return None
     parts = [f"{', '.join(instance.tasks[j].id for j in js[:5])}{' ...' if len(js) > 5 else ''}"

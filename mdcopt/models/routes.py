@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from mdcopt.feasibility import alone_checks
 from mdcopt.instance import Instance, within
 
 EPS = 1e-9
@@ -90,10 +91,7 @@ def class_data(instance: Instance, uavs: list[int]) -> ClassData:
     tran = instance.transmission_s
     deadline = instance.deadline_s
     battery = float(instance.battery_j[i])
-    alone_ok = (instance.covers(i, all_tasks)
-                & within(d0 / v + tran, deadline)  # the direct flight is the earliest
-                & within(2 * d0 * per_m + hover * tran, battery))  # and the cheapest
-    tasks = np.flatnonzero(alone_ok)
+    tasks = np.flatnonzero(alone_checks(instance, uavs=np.array([i])).servable[0])
     xy = instance.task_xy[tasks]
     dd = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
     link = np.asarray(instance.link_radius_m(i, tasks), dtype=float).reshape(-1)

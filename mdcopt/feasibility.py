@@ -1,0 +1,53 @@
+"""Whether a UAV could serve a task on its own: the checks behind generated scenarios'
+feasibility, the exact solver's infeasibility proofs, and its route data.
+
+A route through other tasks can only arrive later and use more energy than the direct
+round trip (triangle inequality), so a pair that fails ``on_time`` or ``charged`` here
+fails on every route. ``link_direct`` is different: a task out of link range from the
+depot may still be reached through another task.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mdcopt.instance import Instance, within
+
+
+@dataclass(frozen=True)
+class AloneChecks:
+    """(m, k) masks for UAVs ``uavs`` and tasks ``tasks``."""
+
+    covered: NDArray[np.bool_]
+    link_direct: NDArray[np.bool_]
+    on_time: NDArray[np.bool_]
+    charged: NDArray[np.bool_]
+
+    @property
+    def servable(self) -> NDArray[np.bool_]:
+        """Covered, in time and with energy for the round trip (the link aside)."""
+        return self.covered & self.on_time & self.charged
+
+
+def alone_checks(instance: Instance, uavs: NDArray[np.intp] | None = None,
+                 tasks: NDArray[np.intp] | None = None) -> AloneChecks:
+    """The single-task checks for every pair of ``uavs`` x ``tasks`` (default: all)."""
+    ii = (np.arange(instance.m) if uavs is None else np.asarray(uavs))[:, None]
+    jj = (np.arange(instance.n) if tasks is None else np.asarray(tasks))[None, :]
+    d0 = instance.depot_distance_m(ii, jj)
+    tran = instance.transmission_s[jj]
+    return AloneChecks(
+        covered=np.asarray(instance.covers(ii, jj)),
+        link_direct=np.asarray(within(d0, instance.link_radius_m(ii, jj))),
+        on_time=np.asarray(within(d0 / instance.speed_mps[ii] + tran, instance.deadline_s[jj])),
+        charged=np.asarray(within(2 * d0 * instance.fly_energy_per_m_j[ii]
+                                  + instance.hover_power_w * tran, instance.battery_j[ii])),
+    )
+
+
+def task_blocks(n: int, block: int = 4096) -> list[NDArray[np.intp]]:
+    """Task index blocks small enough that an (m, block) array stays a few MiB."""
+    return [np.arange(a, min(a + block, n)) for a in range(0, n, block)]
