@@ -35,6 +35,7 @@ from mdcopt.models.routes import (
     SUBSET_DP_MAX_TASKS,
     ClassData,
     LabelLimit,
+    NgRelaxation,
     Route,
     SubsetTable,
     class_data,
@@ -213,8 +214,10 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
     classes = uav_classes(instance)
     datas = [class_data(instance, c) for c in classes]
     tables = [SubsetTable(d) if 0 < d.size <= SUBSET_DP_MAX_TASKS else None for d in datas]
+    ngs = [NgRelaxation(d) if t is None and d.size else None
+           for d, t in zip(datas, tables, strict=True)]
     stats.notes.extend(f"class {c[0] + 1}: {d.size} tasks, "
-                       f"{'subset DP' if t is not None else 'labeling'}"
+                       f"{'subset DP' if t is not None else 'ng-route pricing'}"
                        for c, d, t in zip(classes, datas, tables, strict=True))
     if objective == "makespan":
         slots = [Slot(k, (i,)) for k, c in enumerate(classes) for i in c]
@@ -246,7 +249,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
         while clock.left() > 0:
             lp_value, pi, mu, weights = lp.solve()
             stats.cg_iterations += 1
-            added, exact_min = _price(lp, slots, datas, tables, pi, mu, weights, clock)
+            added, exact_min = _price(lp, slots, datas, tables, ngs, pi, mu, weights, clock)
             if exact_min is not None:
                 last_exact_min = exact_min
             if not added and exact_min is not None:
@@ -266,7 +269,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
         lower = max(lower, lasdon)
         stats.notes.append("column generation stopped before convergence (time limit)")
 
-    columns = list(lp.columns)
+    columns = _merge(lp.columns, [])
     proven_columns = False
     if converged and not drop:
         # The integer master over the routes generated so far often beats OR-Tools (or
@@ -283,7 +286,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
                            drop)
         for attempt in range(4):
             try:
-                enumerated = _enumerate(lp, slots, datas, tables, gap, incumbent_obj,
+                enumerated = _enumerate(lp, slots, datas, tables, ngs, gap, incumbent_obj,
                                         objective, clock)
                 stats.enumerated = len(enumerated)
                 columns = _merge(columns, enumerated)
@@ -296,7 +299,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
                     break
             # Too many routes within the gap: the cheapest ones (by reduced cost) often
             # hold a better plan, which shrinks the gap for the next try.
-            best = _enumerate(lp, slots, datas, tables, gap, incumbent_obj, objective, clock,
+            best = _enumerate(lp, slots, datas, tables, ngs, gap, incumbent_obj, objective, clock,
                               limit=ENUMERATION_COLUMNS // (4 * len(slots)))
             columns = _merge(columns, best)
             better = _restricted_ip(instance, objective, slots, datas, columns, incumbent,
@@ -385,41 +388,41 @@ def _incumbent_columns(routes: list[list[int]], slots: list[Slot],
 
 
 def _price(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
-           tables: list[SubsetTable | None], pi: np.ndarray, mu: np.ndarray,
-           weights: np.ndarray, clock: _Clock) -> tuple[int, list[float] | None]:
-    """One pricing round: heuristic labeling first, exact where it finds nothing (the
-    subset table is exact and cheap, so it is used for both).
+           tables: list[SubsetTable | None], ngs: list[NgRelaxation | None], pi: np.ndarray,
+           mu: np.ndarray, weights: np.ndarray, clock: _Clock
+           ) -> tuple[int, list[float] | None]:
+    """One pricing round, exact for every slot: the subset table where the class is
+    small, else the ng-route relaxation (a valid lower bound; its routes may repeat
+    tasks) plus a label-limited elementary labeling for usable routes.
 
-    Returns the number of columns added and, if the round was exact for every slot,
-    each slot's most negative reduced cost (0 if none).
+    Returns the number of columns added and each slot's most negative reduced cost
+    (0 if none), or None for the latter if time ran out.
     """
     added = 0
-    for keep in (6, None):
-        minima: list[float] = []
-        for s, slot in enumerate(slots):
-            data, table = datas[slot.cls], tables[slot.cls]
-            if table is not None:
-                found = table.routes_below(slot.cls, pi[data.tasks], float(mu[s]),
-                                           float(weights[s]), -1e-7, limit=PRICE_COLUMNS)
-            else:
-                found = label_routes(data, slot.cls, pi[data.tasks], float(mu[s]),
-                                     weight=float(weights[s]), keep_per_node=keep,
-                                     deadline=clock.deadline())
-            minima.append(found[0][0] if found else 0.0)
-            for _, route in found[:PRICE_COLUMNS]:
-                added += lp.add(s, route, np.asarray(route.tasks))
-            if clock.left() <= 0:
-                return added, None
-        if added:
-            return added, (minima if keep is None else None)
-        if keep is None:
-            return 0, minima
-    return added, None
+    minima: list[float] = []
+    for s, slot in enumerate(slots):
+        data, table, ng = datas[slot.cls], tables[slot.cls], ngs[slot.cls]
+        duals, mu_s, w = pi[data.tasks], float(mu[s]), float(weights[s])
+        if table is not None:
+            found = table.routes_below(slot.cls, duals, mu_s, w, -1e-7, limit=PRICE_COLUMNS)
+        elif ng is not None:
+            found = ng.price(slot.cls, duals, mu_s, w, limit=PRICE_COLUMNS)
+            found += label_routes(data, slot.cls, duals, mu_s, weight=w, keep_per_node=6,
+                                  deadline=clock.deadline())[:PRICE_COLUMNS]
+            found.sort(key=lambda item: item[0])
+        else:
+            found = []
+        minima.append(found[0][0] if found else 0.0)
+        for _, route in found:
+            added += lp.add(s, route, np.asarray(route.tasks))
+        if clock.left() <= 0:
+            return added, None
+    return added, minima
 
 
 def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
-               tables: list[SubsetTable | None], gap: float, upper: float,
-               objective: Objective, clock: _Clock, limit: int | None = None
+               tables: list[SubsetTable | None], ngs: list[NgRelaxation | None], gap: float,
+               upper: float, objective: Objective, clock: _Clock, limit: int | None = None
                ) -> list[tuple[int, Route]]:
     """Every route whose reduced cost is at most ``gap`` at the final duals; with
     ``limit``, only the ``limit`` cheapest of each subset-table slot (no proof)."""
@@ -438,10 +441,14 @@ def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
             continue
         if limit is not None:
             continue
+        ng = ngs[slot.cls]
+        bounds = (ng.completion_bounds(pi[data.tasks], float(mu[s]), float(weights[s]))
+                  if ng is not None else None)
         found = label_routes(data, slot.cls, pi[data.tasks], float(mu[s]),
                              weight=float(weights[s]), threshold=threshold,
                              enumerate_all=True, max_cost_s=max_cost + 1e-9,
-                             max_labels=ENUMERATION_LABELS, deadline=clock.deadline())
+                             max_labels=ENUMERATION_LABELS, deadline=clock.deadline(),
+                             ng=ng, bounds=bounds)
         out.extend((s, route) for _, route in found)
         if clock.left() <= 0:
             raise LabelLimit("time limit during the enumeration")
@@ -449,9 +456,11 @@ def _enumerate(lp: MasterLP, slots: list[Slot], datas: list[ClassData],
 
 
 def _merge(a: list[tuple[int, Route]], b: list[tuple[int, Route]]) -> list[tuple[int, Route]]:
-    """Union of columns; for one (slot, task set), the cheapest route."""
+    """Union of the usable columns; for one (slot, task set), the cheapest route."""
     best: dict[tuple[int, int], tuple[int, Route]] = {}
     for s, r in [*a, *b]:
+        if not r.usable:
+            continue
         key = (s, r.mask)
         if key not in best or r.cost_s < best[key][1].cost_s:
             best[key] = (s, r)

@@ -72,16 +72,18 @@ class MasterLP:
             self.h.addCol(artificial_cost, 0.0, inf, 1, np.array([j], dtype=np.int32),
                           np.array([1.0]))
         self._first_route_col = self._offset + n
-        self._known: set[tuple[int, int]] = set()
+        self._known: set[tuple[int, object]] = set()
 
-    def add(self, slot: int, route: Route, local_tasks: NDArray[np.intp]) -> bool:
-        """Add a route column for ``slot``; returns False if that task set is there."""
-        key = (slot, route.mask)
+    def add(self, slot: int, route: Route, tasks: NDArray[np.intp]) -> bool:
+        """Add a route column for ``slot`` (``tasks``: instance indices, repeats counted);
+        returns False if it is there already."""
+        key = (slot, route.mask if route.usable else route.tasks)
         if key in self._known:
             return False
         self._known.add(key)
-        rows = [int(j) for j in local_tasks] + [self.n + slot]
-        vals = [1.0] * len(local_tasks) + [1.0]
+        task_rows, counts = np.unique(np.asarray(tasks, dtype=np.int64), return_counts=True)
+        rows = [int(j) for j in task_rows] + [self.n + slot]
+        vals = [float(c) for c in counts] + [1.0]
         if self.objective == "makespan":
             rows.append(self.n + len(self.slots) + slot)
             vals.append(route.cost_s)

@@ -34,12 +34,17 @@ EPS = 1e-9
 
 @dataclass(frozen=True)
 class Route:
-    """A route of a class: task indices (of the instance) in visiting order."""
+    """A route of a class: task indices (of the instance) in visiting order.
+
+    ``usable`` is False for routes of a relaxation (a task twice, or a limit broken):
+    they may sit in the LP, never in a plan.
+    """
 
     cls: int
     tasks: tuple[int, ...]
     cost_s: float  # completion time, s
     mask: int  # bitmask over the class's local task indices
+    usable: bool = True
 
 
 @dataclass
@@ -132,6 +137,8 @@ def label_routes(
     max_labels: int = 2_000_000,
     keep_per_node: int | None = None,
     deadline: float | None = None,
+    ng: NgRelaxation | None = None,
+    bounds: NDArray[np.float64] | None = None,
 ) -> list[tuple[float, Route]]:
     """Elementary routes of class ``cls`` with reduced cost <= ``threshold``.
 
@@ -162,6 +169,10 @@ def label_routes(
         round. ``None`` is exact.
     deadline
         A ``time.perf_counter()`` value; raise :class:`LabelLimit` when it passes.
+    ng, bounds
+        An ng relaxation of the class and its :meth:`NgRelaxation.completion_bounds` at
+        these duals: a label at state (task, ng-memory) is pruned when its reduced cost
+        plus the bound exceeds the threshold (much stronger than the default bound).
 
     Returns
     -------
@@ -186,6 +197,7 @@ def label_routes(
     cost: list[float] = []
     spent: list[float] = []
     parent: list[int] = []
+    memory: list[int] = []  # ng-memory index at the label's task (with ``ng``)
     buckets: list[dict[int, list[int]] | list[int]] = [
         {} if enumerate_all else [] for _ in range(k)]
 
@@ -198,8 +210,10 @@ def label_routes(
                 return True
         return False
 
-    def insert(b: int, msk: int, t: float, e: float, r: float, sp: float, par: int) -> int:
+    def insert(b: int, msk: int, t: float, e: float, r: float, sp: float, par: int,
+               mem: int = 1) -> int:
         q = len(node)
+        memory.append(mem)
         node.append(b)
         mask.append(msk)
         time_s.append(t)
@@ -236,6 +250,8 @@ def label_routes(
         if data.powered and e + data.back_j[b] > data.battery_j + EPS:
             continue
         r = weight * t - duals[b]
+        if bounds is not None and r + bounds[b, 1] > threshold + EPS:
+            continue
         q = insert(b, 1 << b, t, e, r, profit[b], -1)
         frontier.append(q)
         consider(q)
@@ -244,6 +260,7 @@ def label_routes(
         new: list[int] = []
         for q in frontier:
             a, msk, t0, e0, r0, sp0 = node[q], mask[q], time_s[q], energy_j[q], cost[q], spent[q]
+            mem0 = memory[q]
             # Even collecting every remaining profit cannot reach the threshold: prune.
             if r0 - (total_profit - sp0) + weight * min_back - mu > threshold + EPS:
                 continue
@@ -261,9 +278,14 @@ def label_routes(
                 sp = sp0 + profit[b]
                 if r - (total_profit - sp) + weight * min_back - mu > threshold + EPS:
                     continue
+                mem = 1
+                if ng is not None and bounds is not None:
+                    mem = int(ng.to[a, b, mem0])
+                    if mem < 0 or r + bounds[b, mem] > threshold + EPS:
+                        continue
                 if dominated(b, msk | bit, t, e, r):
                     continue
-                nq = insert(b, msk | bit, t, e, r, sp, q)
+                nq = insert(b, msk | bit, t, e, r, sp, q, mem)
                 new.append(nq)
                 consider(nq)
         if keep_per_node is not None:
@@ -388,3 +410,160 @@ class SubsetTable:
             out.append((float(rc[s]), Route(cls, tuple(int(self.data.tasks[b]) for b in local),
                                             route_cost_s(self.data, local), s)))
         return out
+
+
+NG_SIZE = 8
+"""Neighbourhood size of the ng-route relaxation (each task remembers its 7 nearest)."""
+
+
+def route_usable(data: ClassData, local: list[int]) -> bool:
+    """Whether a route (local indices) visits each task once and keeps every limit."""
+    if len(set(local)) != len(local) or not data.out_ok[local[0]]:
+        return False
+    t = data.out_s[local[0]] + data.tran_s[local[0]]
+    e = data.out_j[local[0]]
+    if t > data.latest_finish_s[local[0]] + EPS:
+        return False
+    for a, b in itertools.pairwise(local):
+        if not data.leg_ok[a, b]:
+            return False
+        t += data.leg_s[a, b] + data.tran_s[b]
+        e += data.leg_j[a, b]
+        if t > data.latest_finish_s[b] + EPS:
+            return False
+    return not data.powered or e + data.back_j[local[-1]] <= data.battery_j + EPS
+
+
+class NgRelaxation:
+    """ng-route relaxation of a class's routes, as a DP over (task, ng-memory) states.
+
+    Each task j has a neighbourhood N_j (itself and its nearest tasks). A route may
+    revisit a task unless the task is in its *memory*, which after arriving at b is
+    ``{b} | (memory & N_b)``; elementary routes are ng-routes, so a minimum over
+    ng-routes is a lower bound over elementary ones. Time and energy are left out
+    (a further relaxation), and routes have at most k visits. ``price`` gives the most
+    negative reduced costs (routes may repeat tasks or break limits: they serve the LP
+    bound only); ``completion_bounds`` gives, for every state, a lower bound on the
+    reduced cost of any elementary completion, which prunes the enumeration.
+    """
+
+    def __init__(self, data: ClassData, size: int = NG_SIZE):
+        k = data.size
+        self.data = data
+        self.g = g = min(size, k)
+        dist = np.where(np.eye(k, dtype=bool), -1.0, data.leg_s)  # itself first
+        self.hood = np.argsort(dist, axis=1, kind="stable")[:, :g]  # (k, g)
+        pos = np.full((k, k), -1, dtype=np.int64)
+        for j in range(k):
+            pos[j, self.hood[j]] = np.arange(g)
+        memories = np.arange(1 << g)
+        bits = (memories[:, None] >> np.arange(g)[None, :]) & 1  # (2^g, g)
+        # to[i, b, mem] = memory index at b after i -> b from memory mem at i, or -1.
+        self.to = np.full((k, k, 1 << g), -1, dtype=np.int64)
+        for i in range(k):
+            for b in np.flatnonzero(data.leg_ok[i]).tolist():
+                keep = pos[b, self.hood[i]]  # where i's neighbours sit in N_b (-1: absent)
+                present = keep >= 0
+                new = np.ones(1 << g, dtype=np.int64)  # bit 0: b itself
+                if present.any():
+                    new = new | (bits[:, present] << keep[present][None, :]).sum(axis=1)
+                blocked = pos[i, b] >= 0 and True
+                target = np.where(
+                    (bits[:, pos[i, b]] == 1) if blocked else np.zeros(1 << g, bool), -1, new)
+                self.to[i, b] = target
+
+    def _arc_costs(self, duals: NDArray[np.float64], weight: float) -> tuple[np.ndarray, ...]:
+        data = self.data
+        start = np.where(data.out_ok, weight * (data.out_s + data.tran_s) - duals, np.inf)
+        arc = np.where(data.leg_ok, weight * (data.leg_s + data.tran_s[None, :])
+                       - duals[None, :], np.inf)
+        end = weight * data.back_s
+        return start, arc, end
+
+    def _forward(self, duals: NDArray[np.float64], weight: float) -> list[np.ndarray]:
+        start, arc, _ = self._arc_costs(duals, weight)
+        k, full = self.data.size, 1 << self.g
+        layer = np.full((k, full), np.inf)
+        layer[np.arange(k), 1] = start
+        layers = [layer]
+        for _ in range(1, k):
+            nxt = np.full((k, full), np.inf)
+            for b in range(k):
+                tgt = self.to[:, b, :]
+                val = layer + arc[:, b][:, None]
+                ok = (tgt >= 0) & np.isfinite(val)
+                if ok.any():
+                    np.minimum.at(nxt[b], tgt[ok], val[ok])
+            if not np.isfinite(nxt).any():
+                break
+            layers.append(nxt)
+            layer = nxt
+        return layers
+
+    def price(self, cls: int, duals: NDArray[np.float64], mu: float, weight: float,
+              threshold: float = -1e-7, limit: int = 40) -> list[tuple[float, Route]]:
+        """The most negative ng-routes (at most ``limit``), reconstructed by backtracking."""
+        start, arc, end = self._arc_costs(duals, weight)
+        layers = self._forward(duals, weight)
+        cands: list[tuple[float, int, int, int]] = []
+        for depth, layer in enumerate(layers):
+            rc = layer + end[:, None] - mu
+            flat = np.flatnonzero(rc <= threshold)
+            if flat.size > limit:
+                flat = flat[np.argpartition(rc.ravel()[flat], limit)[:limit]]
+            cands.extend((float(rc.ravel()[f]), depth, *divmod(int(f), rc.shape[1]))
+                         for f in flat)
+        cands.sort()
+        out: list[tuple[float, Route]] = []
+        seen: set[tuple[int, ...]] = set()
+        for rc_value, depth, b, mem in cands:
+            local = self._backtrack(layers, arc, start, depth, b, mem)
+            if local is None or tuple(local) in seen:
+                continue
+            seen.add(tuple(local))
+            mask = 0
+            for x in local:
+                mask |= 1 << x
+            usable = route_usable(self.data, local)
+            out.append((rc_value, Route(cls, tuple(int(self.data.tasks[x]) for x in local),
+                                        route_cost_s(self.data, local), mask, usable)))
+            if len(out) >= limit:
+                break
+        return out
+
+    def _backtrack(self, layers: list[np.ndarray], arc: np.ndarray, start: np.ndarray,
+                   depth: int, b: int, mem: int) -> list[int] | None:
+        route = [b]
+        value = layers[depth][b, mem]
+        while depth > 0:
+            prev = layers[depth - 1]
+            cand = prev + arc[:, b][:, None]
+            match = (self.to[:, b, :] == mem) & np.isclose(cand, value, rtol=1e-12, atol=1e-9)
+            hits = np.argwhere(match)
+            if hits.size == 0:
+                return None
+            i, m_i = (int(x) for x in hits[0])
+            route.append(i)
+            b, mem, value, depth = i, m_i, prev[i, m_i], depth - 1
+        if not np.isclose(start[b], value, rtol=1e-12, atol=1e-9) or mem != 1:
+            return None
+        return route[::-1]
+
+    def completion_bounds(self, duals: NDArray[np.float64], mu: float,
+                          weight: float) -> np.ndarray:
+        """(k, 2^g): a lower bound on the reduced cost still to come from each state,
+        return home and -mu included."""
+        _, arc, end = self._arc_costs(duals, weight)
+        k, full = self.data.size, 1 << self.g
+        bound = np.repeat((end - mu)[:, None], full, axis=1)
+        for _ in range(1, k):
+            best = bound.copy()
+            for i in range(k):
+                tgt = self.to[i]  # (k, 2^g)
+                val = np.where(tgt >= 0, arc[i][:, None] + np.take_along_axis(
+                    bound, np.maximum(tgt, 0), axis=1), np.inf)
+                best[i] = np.minimum(best[i], val.min(axis=0))
+            if np.array_equal(best, bound):
+                break
+            bound = best
+        return bound
