@@ -5,7 +5,12 @@ import pytest
 
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.models.routes import (
-    NgRelaxation, SubsetTable, class_data, label_routes, route_usable, uav_classes,
+    NgRelaxation,
+    SubsetTable,
+    class_data,
+    label_routes,
+    route_usable,
+    uav_classes,
 )
 
 
