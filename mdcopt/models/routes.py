@@ -202,7 +202,10 @@ def label_routes(
         {} if enumerate_all else [] for _ in range(k)]
 
     def dominated(b: int, msk: int, t: float, e: float, r: float) -> bool:
-        group = buckets[b].get(msk, []) if enumerate_all else buckets[b]  # type: ignore[union-attr]
+        # Heuristic pricing keeps few labels per task and round: compare within the round
+        # (``fresh``), not with every label ever made there.
+        group = (buckets[b].get(msk, []) if enumerate_all  # type: ignore[union-attr]
+                 else fresh.get(b, []) if keep_per_node is not None else buckets[b])
         for q in group:
             if (cost[q] <= r + EPS and (not data.timed or time_s[q] <= t + EPS)
                     and (not data.powered or energy_j[q] <= e + EPS)
@@ -256,8 +259,10 @@ def label_routes(
         frontier.append(q)
         consider(q)
 
+    fresh: dict[int, list[int]] = {}
     while frontier:
         new: list[int] = []
+        fresh = {}
         for q in frontier:
             a, msk, t0, e0, r0, sp0 = node[q], mask[q], time_s[q], energy_j[q], cost[q], spent[q]
             mem0 = memory[q]
@@ -286,6 +291,8 @@ def label_routes(
                 if dominated(b, msk | bit, t, e, r):
                     continue
                 nq = insert(b, msk | bit, t, e, r, sp, q, mem)
+                if keep_per_node is not None:
+                    fresh.setdefault(b, []).append(nq)
                 new.append(nq)
                 consider(nq)
         if keep_per_node is not None:
@@ -486,18 +493,17 @@ class NgRelaxation:
         layer = np.full((k, full), np.inf)
         layer[np.arange(k), 1] = start
         layers = [layer]
+        # Flat target of (i, b, mem): b * 2^g + memory at b, -1 where the move is barred.
+        flat_to = np.where(self.to >= 0, np.arange(k)[None, :, None] * full + self.to, -1)
         for _ in range(1, k):
-            nxt = np.full((k, full), np.inf)
-            for b in range(k):
-                tgt = self.to[:, b, :]
-                val = layer + arc[:, b][:, None]
-                ok = (tgt >= 0) & np.isfinite(val)
-                if ok.any():
-                    np.minimum.at(nxt[b], tgt[ok], val[ok])
-            if not np.isfinite(nxt).any():
+            val = layer[:, None, :] + arc[:, :, None]  # (i, b, mem)
+            ok = (flat_to >= 0) & np.isfinite(val)
+            if not ok.any():
                 break
-            layers.append(nxt)
-            layer = nxt
+            nxt = np.full(k * full, np.inf)
+            np.minimum.at(nxt, flat_to[ok], val[ok])
+            layer = nxt.reshape(k, full)
+            layers.append(layer)
         return layers
 
     def price(self, cls: int, duals: NDArray[np.float64], mu: float, weight: float,
@@ -537,15 +543,15 @@ class NgRelaxation:
         value = layers[depth][b, mem]
         while depth > 0:
             prev = layers[depth - 1]
-            cand = prev + arc[:, b][:, None]
-            match = (self.to[:, b, :] == mem) & np.isclose(cand, value, rtol=1e-12, atol=1e-9)
-            hits = np.argwhere(match)
-            if hits.size == 0:
+            ii, mm = np.nonzero(self.to[:, b, :] == mem)  # states that move into (b, mem)
+            cand = prev[ii, mm] + arc[ii, b]
+            hit = np.flatnonzero(np.abs(cand - value) <= 1e-9 + 1e-12 * abs(value))
+            if hit.size == 0:
                 return None
-            i, m_i = (int(x) for x in hits[0])
+            i, m_i = int(ii[hit[0]]), int(mm[hit[0]])
             route.append(i)
             b, mem, value, depth = i, m_i, prev[i, m_i], depth - 1
-        if not np.isclose(start[b], value, rtol=1e-12, atol=1e-9) or mem != 1:
+        if abs(start[b] - value) > 1e-9 + 1e-12 * abs(value) or mem != 1:
             return None
         return route[::-1]
 
@@ -556,13 +562,13 @@ class NgRelaxation:
         _, arc, end = self._arc_costs(duals, weight)
         k, full = self.data.size, 1 << self.g
         bound = np.repeat((end - mu)[:, None], full, axis=1)
+        rows = np.arange(k)[None, :, None]
+        barred = self.to < 0
+        safe_to = np.maximum(self.to, 0)
         for _ in range(1, k):
-            best = bound.copy()
-            for i in range(k):
-                tgt = self.to[i]  # (k, 2^g)
-                val = np.where(tgt >= 0, arc[i][:, None] + np.take_along_axis(
-                    bound, np.maximum(tgt, 0), axis=1), np.inf)
-                best[i] = np.minimum(best[i], val.min(axis=0))
+            # via[i, b, mem]: move i -> b from memory mem, then the best from (b, to[i, b, mem]).
+            via = np.where(barred, np.inf, arc[:, :, None] + bound[rows, safe_to])
+            best = np.minimum(bound, via.min(axis=1))
             if np.array_equal(best, bound):
                 break
             bound = best
