@@ -328,12 +328,27 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
     plan_routes, ip_bound, ip_optimal = _solve_master_ip(
         instance, slots, columns, objective, warm if incumbent is not None else None, clock,
         solver, drop_cost if drop else None, stats)
-    if plan_routes is None:
-        plan_routes = incumbent
+    plan_routes = _better(instance, objective, drop, plan_routes, incumbent)
     if proven_columns and ip_bound is not None:
         lower = max(lower, ip_bound)
     return _finish(instance, objective, plan_routes, lower, proven_columns and ip_optimal, clock,
                    stats, drop_cost, drop)
+
+
+def _better(instance: Instance, objective: Objective, drop: bool,
+            *candidates: list[list[int]] | None) -> list[list[int]] | None:
+    """The candidate plan the evaluator scores best among those that break nothing (an
+    integer solve stopped early may return less than the plan it was started from)."""
+    best, best_value = None, math.inf
+    for routes in candidates:
+        if routes is None:
+            continue
+        scored = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
+                          allow_drop=drop)
+        value = (scored.objective_s or 0.0) + 1e12 * len(scored.unserved)
+        if scored.feasible and value < best_value:
+            best, best_value = routes, value
+    return best if best is not None else next((c for c in candidates if c is not None), None)
 
 
 def _restricted_ip(instance: Instance, objective: Objective, slots: list[Slot],

@@ -114,18 +114,6 @@ class MasterLP:
         values = np.asarray(self.h.getSolution().col_value)
         return float(values[self._offset:self._first_route_col].sum())
 
-    def set_artificial_cost(self, cost: float) -> None:
-        """Change the artificial columns' cost (phase 1 uses 1, and route costs 0)."""
-        for j in range(self.n):
-            self.h.changeColCost(self._offset + j, cost)
-
-    def zero_route_costs(self) -> None:
-        """Phase 1: route columns cost nothing."""
-        for c in range(self._first_route_col, self._first_route_col + len(self.columns)):
-            self.h.changeColCost(c, 0.0)
-        if self.objective == "makespan":
-            self.h.changeColCost(0, 0.0)
-
 
 def _cover_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
     return sum(model.x[r] for r in model.covers[j]) + model.dropped[j] == 1
