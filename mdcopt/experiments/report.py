@@ -35,10 +35,16 @@ def load(path: Path) -> pd.DataFrame:
         df[col] = df[col].astype(int)
     for col in ("objective_s", "makespan_s", "energy_j", "bound_s", "runtime_s"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
-    best = df.groupby(["family", "cell", "seed"])["bound_s"].transform("max")
+    scenario = df.groupby(["family", "cell", "seed"])
+    best = scenario["bound_s"].transform("max")
     df["best_bound_s"] = best
     df["gap_to_best_bound"] = np.where(df["unserved"] == 0,
                                        (df["objective_s"] - best) / df["objective_s"], np.nan)
+    # The best plan that breaks nothing: a gap to it is a lower bound on the true gap.
+    feasible = df["status"].isin(["optimal", "feasible"]) & (df["unserved"] == 0)
+    known = df["objective_s"].where(feasible).groupby([df.family, df.cell, df.seed]) \
+        .transform("min")
+    df["gap_to_best_known"] = (df["objective_s"] - known) / df["objective_s"]
     return df
 
 
@@ -99,7 +105,7 @@ def summary_markdown(df: pd.DataFrame) -> str:
         "energy % | agrees |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    disagreements = 0
+    disagreements = undetermined = compared = 0
     for c in CELLS:
         if not ((df.family == c.family) & (df.cell == c.cell)).any():
             continue
@@ -107,6 +113,8 @@ def summary_markdown(df: pd.DataFrame) -> str:
         red = reductions(df, c.family, c.cell)
         agree_t, agree_e = _agrees(paper_t, *red["time"][:2]), _agrees(paper_e, *red["energy"][:2])
         disagreements += (agree_t == "**no**") + (agree_e == "**no**")
+        undetermined += (agree_t == "n/a") + (agree_e == "n/a")
+        compared += 2
         lines.append(f"| {c.family} | {c.cell} | {paper_t:.1f} | {_fmt(*red['time'][:2])} | "
                      f"{agree_t} | {paper_e:.1f} | {_fmt(*red['energy'][:2])} | {agree_e} |")
     lines += [
@@ -121,6 +129,7 @@ def summary_markdown(df: pd.DataFrame) -> str:
         "| family | cell | " + " | ".join(f"{m} gap %" for m in methods) + " | exact optimal |",
         "|---|---|" + "---|" * (len(methods) + 1),
     ]
+    gap_rows = []
     for c in CELLS:
         part = df[(df.family == c.family) & (df.cell == c.cell)]
         if part.empty:
@@ -132,6 +141,38 @@ def summary_markdown(df: pd.DataFrame) -> str:
         ex = part[part.method == "exact"]
         opt = f"{int((ex.status == 'optimal').sum())}/{len(ex)}" if len(ex) else "-"
         lines.append(f"| {c.family} | {c.cell} | " + " | ".join(cells_txt) + f" | {opt} |")
+        known_txt = []
+        for m in methods:
+            mean, half, _ = mean_ci(100 * part[part.method == m].gap_to_best_known)
+            known_txt.append(_fmt(mean, half, digits=2))
+        gap_rows.append(f"| {c.family} | {c.cell} | " + " | ".join(known_txt) + " |")
+    lines += [
+        "",
+        "Where the exact solver stops at its time limit the bound is weak, and the gap to "
+        "it says little. The gap to the best plan any method found that breaks nothing is "
+        "then the better guide; it is a lower bound on the true gap.",
+        "",
+        "| family | cell | " + " | ".join(f"{m} gap to best known %" for m in methods) + " |",
+        "|---|---|" + "---|" * len(methods),
+        *gap_rows,
+    ]
+    curve = df[df.family == "gap-vs-n"]
+    if not curve.empty:
+        lines += ["", "### Gap to the optimum against n (m = 4, corners, random, hover 0-5 s)",
+                  "", "| n | exact optimal | " + " | ".join(f"{m} gap %" for m in methods
+                                                          if m != "exact") + " |",
+                  "|---|---|" + "---|" * len([m for m in methods if m != "exact"])]
+        for n_txt in sorted(set(curve.cell), key=int):
+            part = curve[curve.cell == n_txt]
+            ex = part[part.method == "exact"]
+            cols = []
+            for m in methods:
+                if m == "exact":
+                    continue
+                mean, half, _ = mean_ci(100 * part[part.method == m].gap_to_best_bound)
+                cols.append(_fmt(mean, half, digits=2))
+            lines.append(f"| {n_txt} | {int((ex.status == 'optimal').sum())}/{len(ex)} | "
+                         + " | ".join(cols) + " |")
     lines += [
         "",
         "## Constraints the literal algorithms broke",
@@ -155,10 +196,14 @@ def summary_markdown(df: pd.DataFrame) -> str:
                 cols += [f"{v.mean():.2f}", f"{100 * (v > 0).mean():.0f} %"]
         lines.append(f"| {c.family} | {c.cell} | " + " | ".join(cols) + " |")
     lines += ["", "## Where our numbers disagree with the paper's, and why", ""]
+    if undetermined:
+        lines.append(f"{undetermined} of {compared} comparisons have no interval (fewer than "
+                     "two seeds, or no spread): run more seeds to judge them.")
     lines.append(
-        f"{disagreements} of the paper's 24 reductions fall outside our 95 % intervals. "
+        f"{disagreements} of the {compared} reductions fall outside our 95 % intervals. "
         "The likely reasons, in the order we think they matter:" if disagreements else
-        "All of the paper's reductions lie within our 95 % intervals.")
+        f"None of the {compared - undetermined} comparable reductions falls outside our 95 % "
+        "intervals.")
     if disagreements:
         lines += [
             "",
