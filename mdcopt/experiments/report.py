@@ -106,11 +106,17 @@ def summary_markdown(df: pd.DataFrame) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     disagreements = undetermined = compared = 0
+    identical: list[str] = []
     for c in CELLS:
         if not ((df.family == c.family) & (df.cell == c.cell)).any():
             continue
         paper_t, paper_e = PAPER_REDUCTIONS[(c.family, c.cell)]
         red = reductions(df, c.family, c.cell)
+        sc = df[(df.family == c.family) & (df.cell == c.cell) & (df.method == "sc-mdc-ta")]
+        cd = df[(df.family == c.family) & (df.cell == c.cell) & (df.method == "cd-mdc-ta")]
+        if len(sc) and sc.set_index("seed").routes.sort_index().equals(
+                cd.set_index("seed").routes.sort_index()):
+            identical.append(f"{c.family} {c.cell}")
         agree_t, agree_e = _agrees(paper_t, *red["time"][:2]), _agrees(paper_e, *red["energy"][:2])
         disagreements += (agree_t == "**no**") + (agree_e == "**no**")
         undetermined += (agree_t == "n/a") + (agree_e == "n/a")
@@ -222,6 +228,11 @@ def summary_markdown(df: pd.DataFrame) -> str:
             "4. **Task layouts.** The paper's tasks come from one electronic chart; ours are "
             "random draws of the named distributions, with the variance that brings.",
         ]
+        if identical:
+            lines += ["", "In these cells SC-MDC-TA produced exactly CD-MDC-TA's routes on every "
+                      f"seed: {', '.join(identical)}. From the centre every UAV covers the "
+                      "whole area, so no quality check binds, and the take-off auction between "
+                      "co-located UAVs breaks its ties by UAV index, as CD-MDC-TA does."]
     lines += ["", "## Files", "",
               "`results.csv` (one row per family, cell, seed, method), `figures/`: "
               "`routes_<family>_<cell>.png` (SC-MDC-TA's routes, seed 0), "
