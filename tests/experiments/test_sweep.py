@@ -116,3 +116,19 @@ def test_mean_ci():
     # t(0.975, 2) = 4.3027; sd = 1; half width = 4.3027 / sqrt(3)
     assert (mean, count) == (2.0, 3)
     assert half == pytest.approx(4.302653 / 3 ** 0.5, rel=1e-5)
+
+
+def _crash(instance, objective="avg"):
+    raise RuntimeError("solver crashed")
+
+
+def test_a_failing_method_becomes_an_error_row(monkeypatch):
+    from mdcopt import registry
+    from mdcopt.experiments.sweep import Job, run_job
+
+    monkeypatch.setitem(registry.METHODS, "broken", registry.Method(
+        "broken", "always fails", "tests.experiments.test_sweep:_crash"))
+    rows = {r["method"]: r for r in run_job(Job(CELLS[0], 0, ("broken", "cd-mdc-ta"), 5,
+                                                5.0, 1.0))}
+    assert rows["broken"]["status"] == "error"
+    assert rows["cd-mdc-ta"]["status"] in ("feasible", "violated")
