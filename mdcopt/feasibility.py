@@ -51,3 +51,27 @@ def alone_checks(instance: Instance, uavs: NDArray[np.intp] | None = None,
 def task_blocks(n: int, block: int = 4096) -> list[NDArray[np.intp]]:
     """Task index blocks small enough that an (m, block) array stays a few MiB."""
     return [np.arange(a, min(a + block, n)) for a in range(0, n, block)]
+
+
+def longest_leg_m(instance: Instance) -> float:
+    """No leg between a depot or task and another is longer: the bounding box's diagonal."""
+    points = np.vstack([instance.task_xy, instance.depot_xy])
+    return float(np.hypot(*np.ptp(points, axis=0)))
+
+
+def route_time_cap_s(instance: Instance, uav: int) -> float:
+    """No route of ``uav`` that visits each task at most once takes longer, s."""
+    legs = (instance.n + 1) * longest_leg_m(instance) / instance.speed_mps[uav]
+    return legs + float(instance.transmission_s.sum())
+
+
+def plan_cap_s(instance: Instance) -> float:
+    """No plan's total route time (so neither its mean nor its makespan) is larger, s:
+    its routes have at most n + m legs in all."""
+    legs = (instance.n + instance.m) * longest_leg_m(instance) / float(instance.speed_mps.min())
+    return legs + float(instance.transmission_s.sum())
+
+
+def drop_cost_s(instance: Instance) -> float:
+    """A cost per unserved task above anything a plan's objective could save, s."""
+    return 2.0 * plan_cap_s(instance) + 1.0

@@ -35,6 +35,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.evaluator import evaluate, with_status
+from mdcopt.feasibility import drop_cost_s, route_time_cap_s
 from mdcopt.instance import Instance, within
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
@@ -189,14 +190,10 @@ def build_compact_model(instance: Instance, objective: Objective = "avg",
     model.A = pyo.Set(initialize=[(k, a, b) for k in range(1, m + 1) for a in range(n + 1)
                                   for b in range(n + 1) if a != b and not (a == b == DEPOT)],
                       dimen=3, doc="legs a -> b of UAV k")
-    horizon = [
-        (n + 1) * 2 * float(np.ptp(np.vstack([instance.task_xy, instance.depot_xy]), axis=0)
-                            .max()) / instance.speed_mps[k] + float(instance.transmission_s.sum())
-        for k in range(m)]
-    model.big_m = pyo.Param(model.K, initialize={k: horizon[k - 1] + 1.0 for k in range(1, m + 1)},
-                            doc="longest conceivable route time, s (big-M of the time rows)")
-    diameter = float(np.ptp(np.vstack([instance.task_xy, instance.depot_xy]), axis=0).max())
-    model.drop_cost = pyo.Param(initialize=2 * max(horizon, default=0.0) + diameter + 1.0,
+    model.big_m = pyo.Param(model.K, initialize={
+        k: route_time_cap_s(instance, k - 1) + 1.0 for k in range(1, m + 1)},
+        doc="longest conceivable route time, s (big-M of the time rows)")
+    model.drop_cost = pyo.Param(initialize=drop_cost_s(instance),
                                 doc="cost of an unserved task, s")
 
     model.x = pyo.Var(model.A, domain=pyo.Binary, doc="UAV k flies leg a -> b")

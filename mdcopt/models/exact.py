@@ -28,7 +28,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.evaluator import evaluate, with_status
-from mdcopt.feasibility import alone_checks, task_blocks
+from mdcopt.feasibility import alone_checks, drop_cost_s, task_blocks
 from mdcopt.instance import Instance
 from mdcopt.models.route_master import MasterLP, Slot, build_route_master_model
 from mdcopt.models.routes import (
@@ -40,6 +40,7 @@ from mdcopt.models.routes import (
     SubsetTable,
     class_data,
     label_routes,
+    route_cost_s,
     uav_classes,
 )
 from mdcopt.plan import Plan
@@ -223,10 +224,7 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
         slots = [Slot(k, (i,)) for k, c in enumerate(classes) for i in c]
     else:
         slots = [Slot(k, tuple(c)) for k, c in enumerate(classes)]
-    # Dropping a task must cost more than any plan's objective could save.
-    diameter = float(np.ptp(np.vstack([instance.task_xy, instance.depot_xy]), axis=0).max()) * 2
-    plan_cap = ((n + m) * diameter / instance.speed_mps.min() + instance.transmission_s.sum())
-    drop_cost = 2.0 * plan_cap + 1.0
+    drop_cost = drop_cost_s(instance)
     if incumbent is not None and stats.incumbent_s is not None:
         # In the master's units an unserved task costs drop_cost.
         unserved = n - sum(len(r) for r in incumbent)
@@ -374,8 +372,6 @@ def _restricted_ip(instance: Instance, objective: Objective, slots: list[Slot],
 
 
 def _route(data: ClassData, slot: int, local: list[int], slots: list[Slot]) -> Route:
-    from mdcopt.models.routes import route_cost_s
-
     mask = 0
     for b in local:
         mask |= 1 << b

@@ -29,6 +29,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from mdcopt.evaluator import evaluate, with_status
+from mdcopt.feasibility import plan_cap_s
 from mdcopt.instance import Instance, within
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
@@ -94,8 +95,7 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
         energy_cb.append(routing.RegisterTransitCallback(e_cb))
         routing.SetArcCostEvaluatorOfVehicle(time_cb[i], i)
 
-    horizon = int(_scaled((2 * dist.max() * n) / instance.speed_mps.min() + tran.sum() + 1.0,
-                          TIME_SCALE, True))
+    horizon = int(_scaled(plan_cap_s(instance) + 1.0, TIME_SCALE, True))
     routing.AddDimensionWithVehicleTransits(time_cb, 0, horizon, True, "time")
     time_dim = routing.GetDimensionOrDie("time")
     if objective == "makespan":

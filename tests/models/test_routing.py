@@ -23,8 +23,9 @@ def test_ortools_respects_coverage_and_link():
     tasks = [Task("T1", 50, 0, 0), Task("T2", 150, 0, 0)]
     inst = make_instance(uavs, tasks, comm_radius_m=120.0)
     result = solve_ortools(inst, "avg", time_limit_s=0.5)
-    assert result.status == "feasible"
-    assert result.routes["U2"] == ["T2"] or "T2" not in result.routes["U1"]
+    # T2 is 150 m from U1's depot, outside its 60 m coverage: only U2 may serve it.
+    assert result.status == "feasible" and result.violations == []
+    assert "T2" in result.routes["U2"]
 
 
 def test_ortools_makespan_balances():
