@@ -72,8 +72,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="seconds for exact (default 60) and ortools (default 5)")
     p.add_argument("--solver", default="appsi_highs",
                    help="Pyomo solver for the exact integer models (gurobi, cplex, scip, ...)")
-    p.add_argument("--model", choices=("auto", "routes", "compact"), default="auto",
-                   help="exact formulation: auto, route-based, or the compact teaching model")
+    p.add_argument("--model", choices=("auto", "routes", "arcs", "compact"), default="auto",
+                   help="exact formulation: auto, route-based, arc-based with lazy cuts, "
+                        "or the compact teaching model")
     p.add_argument("--allow-drop", action="store_true",
                    help="exact/ortools: serve as many tasks as possible, then minimise")
     _add_objective(p)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pyomo.environ as pyo
@@ -143,8 +143,10 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
     allow_drop
         Serve as many tasks as possible first, then minimise the objective.
     model
-        ``"auto"`` (TSP loop for a single unconstrained UAV, else routes), ``"routes"``
-        or ``"compact"`` (the teaching model of :mod:`mdcopt.models.compact`).
+        ``"auto"`` (TSP loop for a single unconstrained UAV; the arc model where a UAV
+        class can serve more than 20 tasks and every task must be served; else
+        routes), ``"routes"``, ``"arcs"`` (:mod:`mdcopt.models.arc_cuts`) or
+        ``"compact"`` (the teaching model of :mod:`mdcopt.models.compact`).
 
     Returns
     -------
@@ -174,7 +176,69 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
         from mdcopt.models.tsp import solve_tsp_instance
 
         return solve_tsp_instance(instance, objective, time_limit_s, solver)
+    drop = allow_drop or bool(dropped_upfront)
+    if model == "arcs" or (model == "auto" and not drop and _large_classes(instance)):
+        if drop:
+            from mdcopt.errors import SolverError
+
+            raise SolverError("--model arcs serves every task; use --model routes to drop")
+        return _solve_arcs(instance, objective, clock, stats)
     return _solve_routes(instance, objective, clock, solver, allow_drop, dropped_upfront, stats)
+
+
+def _large_classes(instance: Instance) -> bool:
+    """Whether some UAV class can serve more tasks than the subset DP takes: there the
+    route model's pricing is slow and its LP bound weak, and the arc model is better."""
+    return any(class_data(instance, c).size > SUBSET_DP_MAX_TASKS
+               for c in uav_classes(instance))
+
+
+def _incumbent(instance: Instance, objective: Objective, clock: _Clock, drop: bool,
+               stats: ExactStats) -> list[list[int]] | None:
+    """OR-Tools' plan for a small share of the time, if the evaluator finds it feasible."""
+    from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_routes
+
+    if not instance.n:
+        return None
+    routes = ortools_routes(instance, objective, incumbent_budget_s(instance.n, clock.limit_s),
+                            allow_drop=drop, initial=heuristic_start(instance))
+    if routes is None:
+        return None
+    scored = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
+                      allow_drop=drop)
+    if not scored.feasible:
+        return None
+    stats.incumbent_s = float(scored.objective_s or 0.0)
+    return routes
+
+
+def _solve_arcs(instance: Instance, objective: Objective, clock: _Clock,
+                stats: ExactStats) -> Result:
+    """The arc model with lazy cuts (:mod:`mdcopt.models.arc_cuts`), from OR-Tools' plan."""
+    from mdcopt.models.arc_cuts import solve_arc_cuts
+
+    stats.model = "arcs"
+    incumbent = _incumbent(instance, objective, clock, False, stats)
+    stats.warm_start = incumbent is not None
+    outcome = solve_arc_cuts(instance, objective, max(0.0, clock.left()), incumbent)
+    stats.cg_iterations = outcome.rounds
+    stats.notes.append(f"arc model: {outcome.rounds} integer solves, {outcome.cuts} cuts")
+    if outcome.infeasible and incumbent is None:
+        empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
+                         objective=objective, method="exact", runtime_s=clock.elapsed())
+        return replace(with_status(empty, "infeasible", "infeasible: no plan serves every "
+                                   "task within the limits (proven by the arc model)"),
+                       extra=stats.to_dict())
+    lower = trivial_bound_s(instance, objective, list(range(instance.n)))
+    if outcome.bound_s is not None:
+        lower = max(lower, outcome.bound_s)
+    if outcome.routes is not None:
+        stats.lp_bound_s = outcome.bound_s
+    routes = _better(instance, objective, False, outcome.routes, incumbent)
+    if not outcome.optimal and routes is None:
+        stats.notes.append("no plan found in the time limit")
+    return _finish(instance, objective, routes, lower, outcome.optimal, clock, stats, 0.0,
+                   False)
 
 
 def _is_plain_tsp(instance: Instance) -> bool:
@@ -190,23 +254,11 @@ def _is_plain_tsp(instance: Instance) -> bool:
 
 def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solver: str,
                   allow_drop: bool, dropped_upfront: list[int], stats: ExactStats) -> Result:
-    from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_routes
-
     n, m = instance.n, instance.m
     drop = allow_drop or bool(dropped_upfront)
     servable = [j for j in range(n) if j not in set(dropped_upfront)]
-    # Incumbent: OR-Tools, for a small share of the time.
-    incumbent: list[list[int]] | None = None
+    incumbent = _incumbent(instance, objective, clock, drop, stats)
     incumbent_obj = math.inf
-    if n:
-        routes = ortools_routes(instance, objective, incumbent_budget_s(n, clock.limit_s),
-                                allow_drop=drop, initial=heuristic_start(instance))
-        if routes is not None:
-            scored = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
-                              allow_drop=drop)
-            if scored.feasible:
-                incumbent = routes
-                stats.incumbent_s = float(scored.objective_s or 0.0)
     if n == 0:
         plan = Plan.from_indices(instance, [[] for _ in range(m)])
         return evaluate(instance, plan, objective=objective, method="exact", bound_s=0.0,
@@ -570,6 +622,4 @@ def _finish(instance: Instance, objective: Objective, routes: list[list[int]] | 
         result = evaluate(instance, plan, objective=objective, method="exact", allow_drop=drop,
                           bound_s=bound, proven_optimal=bound is not None,
                           runtime_s=clock.elapsed(), message="; ".join(stats.notes))
-    from dataclasses import replace
-
     return replace(result, extra=stats.to_dict())

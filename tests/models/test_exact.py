@@ -44,9 +44,13 @@ def tiny(seed: int, n_max: int = 6) -> Instance:
 @pytest.mark.parametrize("objective", ["avg", "makespan"])
 @pytest.mark.parametrize("seed", range(10))
 def test_exact_matches_exhaustive_search(seed, objective):
-    instance = tiny(seed, n_max=7 if seed < 2 else 6)
+    check_against_brute_force(tiny(seed, n_max=7 if seed < 2 else 6), objective)
+
+
+def check_against_brute_force(instance: Instance, objective: str, **options) -> None:
+    """The exact solver proves the exhaustive search's optimum (or finds no plan)."""
     truth = brute_force(instance, objective)
-    result = solve_exact(instance, objective, time_limit_s=60)
+    result = solve_exact(instance, objective, time_limit_s=60, **options)
     if truth is None:
         assert result.status in ("infeasible", "no_solution"), result.message
         return

@@ -1,0 +1,516 @@
+"""Arc-flow model with lazily added cuts: the exact model for large UAV classes.
+
+For every UAV class c (interchangeable UAVs, :func:`mdcopt.models.routes.uav_classes`;
+for the makespan objective every UAV is its own class), node 0 is the class's depot and
+nodes 1..k the tasks it can serve (:class:`mdcopt.models.routes.ClassData`). A binary
+``x[c, a, b]`` is 1 if a UAV of class c flies the leg a -> b; legs the link radius
+forbids (16b) and tasks out of coverage (16a) have no variable at all.
+
+* ``every_task_once_16ef[j]``: one leg into every task, over all classes;
+* ``flow[c, a]``: a UAV of c that enters task a leaves it;
+* ``fleet_size[c]``: at most |c| routes leave the depot;
+* ``two_cycles[j, l]``: no a -> b -> a loop between two tasks;
+* ``subtour_cuts``: ``sum of x inside S <= |S| - 1`` for each loop S without the depot
+  found in a solution (Dantzig, Fulkerson, Johnson);
+* ``deadline_16d_cuts``, ``energy_16c_cuts``: a route prefix that misses a deadline,
+  or a route that needs more than the battery, is forbidden (an infeasible-path cut:
+  at most |P| - 1 of its legs), when a solution uses it.
+
+The objective is linear in the legs: a route's completion time is the sum of its leg
+times and transmission times, so ``avg`` = (1/m) sum over legs of (flight time +
+transmission at the head) and ``makespan`` = z >= each UAV's completion time. Unlike
+the teaching model (:mod:`mdcopt.models.compact`), there are no big-M time variables,
+so the LP relaxation is the strong, TSP-like one, and deadlines and battery enter
+only where a solution breaks them.
+
+HiGHS has no lazy-constraint callback, so the cuts are added between re-solves of the
+persistent model (as in :mod:`mdcopt.models.tsp`). Every model solved is a relaxation
+of the problem, so its bound is a proven lower bound; a solution that needs no cut is a
+feasible plan, and then the solve proves it optimal.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pyomo.environ as pyo
+
+from mdcopt.instance import Instance
+from mdcopt.models.routes import ClassData, class_data, uav_classes
+from mdcopt.result import Objective
+
+DEPOT = 0
+EPS = 1e-9
+
+
+def arc_classes(instance: Instance, objective: Objective) -> list[list[int]]:
+    """The UAV groups that share arc variables: interchangeable UAVs for ``avg``; one
+    UAV each for ``makespan`` (its completion time needs its own legs)."""
+    if objective == "makespan":
+        return [[i] for i in range(instance.m)]
+    return uav_classes(instance)
+
+
+def _leg_s(data: ClassData, a: int, b: int) -> float:
+    """Flight time of the leg a -> b plus the transmission at b (0 at the depot), s."""
+    if a == DEPOT:
+        return float(data.out_s[b - 1] + data.tran_s[b - 1])
+    if b == DEPOT:
+        return float(data.back_s[a - 1])
+    return float(data.leg_s[a - 1, b - 1] + data.tran_s[b - 1])
+
+
+def _leg_j(data: ClassData, a: int, b: int) -> float:
+    """Energy of the leg a -> b, with the hover at b (none at the depot), J."""
+    if a == DEPOT:
+        return float(data.out_j[b - 1])
+    if b == DEPOT:
+        return float(data.back_j[a - 1])
+    return float(data.leg_j[a - 1, b - 1])
+
+
+def _arcs(datas: list[ClassData]) -> list[tuple[int, int, int]]:
+    out = []
+    for c, data in enumerate(datas):
+        for b in range(data.size):
+            if data.out_ok[b]:
+                out.append((c, DEPOT, b + 1))
+            out.append((c, b + 1, DEPOT))
+            out.extend((c, a + 1, b + 1) for a in np.flatnonzero(data.leg_ok[:, b]).tolist())
+    return out
+
+
+# ----- rules ------------------------------------------------------------------------------
+def every_task_once_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
+    """(16e-f): one leg into every task, over all classes."""
+    legs = model.into_task[j]
+    if not legs:
+        return pyo.Constraint.Infeasible
+    return sum(model.x[arc] for arc in legs) == 1
+
+
+def flow_rule(model: pyo.ConcreteModel, c: int, a: int) -> pyo.Expression:
+    """A UAV of class c that enters task node a leaves it."""
+    ins, outs = model.into[c, a], model.out_of[c, a]
+    if not ins and not outs:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in ins) == sum(model.x[arc] for arc in outs)
+
+
+def fleet_size_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """At most as many routes leave the depot as the class has UAVs."""
+    outs = model.out_of[c, DEPOT]
+    if not outs:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in outs) <= model.fleet[c]
+
+
+def two_cycles_rule(model: pyo.ConcreteModel, j: int, k: int) -> pyo.Expression:
+    """No a -> b -> a loop between two tasks (the smallest subtours)."""
+    legs = model.between[j, k]
+    if len(legs) < 2:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in legs) <= 1
+
+
+def energy_fleet_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """(16c) summed over the class: its legs use at most one battery per route flown."""
+    if not math.isfinite(model.battery_j[c]) or not model.arcs_of[c]:
+        return pyo.Constraint.Skip
+    return (sum(model.leg_j[arc] * model.x[arc] for arc in model.arcs_of[c])
+            <= model.battery_j[c] * sum(model.x[arc] for arc in model.out_of[c, DEPOT]))
+
+
+def avg_objective_rule(model: pyo.ConcreteModel) -> pyo.Expression:
+    """(16): mean completion time over all UAVs, s."""
+    return sum(model.leg_s[arc] * model.x[arc] for arc in model.A) / model.m
+
+
+def makespan_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """z >= completion time of the (single) UAV of class c, s."""
+    return model.z >= sum(model.leg_s[arc] * model.x[arc] for arc in model.A if arc[0] == c)
+
+
+@dataclass
+class ArcModelData:
+    """What the loop needs next to the Pyomo model: the classes and their data."""
+
+    classes: list[list[int]]
+    datas: list[ClassData]
+
+
+def build_arc_model(instance: Instance, objective: Objective = "avg"
+                    ) -> tuple[pyo.ConcreteModel, ArcModelData]:
+    """The arc-flow model without subtour, deadline and energy cuts (added lazily).
+
+    Parameters
+    ----------
+    instance, objective
+        The problem and ``"avg"`` or ``"makespan"``.
+
+    Returns
+    -------
+    (ConcreteModel, ArcModelData)
+        The model, and its classes with their :class:`ClassData` (task ``j`` of the
+        model is instance task ``j``; node ``b`` of class c is its local task b - 1).
+    """
+    classes = arc_classes(instance, objective)
+    datas = [class_data(instance, c) for c in classes]
+    arcs = _arcs(datas)
+    model = pyo.ConcreteModel(name="arc_cuts")
+    model.C = pyo.RangeSet(0, len(classes) - 1, doc="UAV classes")
+    model.J = pyo.RangeSet(0, instance.n - 1, doc="tasks")
+    model.A = pyo.Set(initialize=arcs, dimen=3, doc="legs (class, from node, to node)")
+    model.m = pyo.Param(initialize=instance.m, doc="number of UAVs")
+    model.fleet = pyo.Param(model.C, initialize={c: len(u) for c, u in enumerate(classes)},
+                            doc="UAVs in the class")
+    model.leg_s = pyo.Param(model.A, initialize={(c, a, b): _leg_s(datas[c], a, b)
+                                                 for c, a, b in arcs},
+                            doc="flight time of the leg + transmission at its head, s")
+    into_task: dict[int, list[tuple[int, int, int]]] = {j: [] for j in range(instance.n)}
+    into: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    out_of: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    between: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    for c, data in enumerate(datas):
+        for a in range(data.size + 1):
+            into[c, a], out_of[c, a] = [], []
+    for arc in arcs:
+        c, a, b = arc
+        into[c, b].append(arc)
+        out_of[c, a].append(arc)
+        if b != DEPOT:
+            into_task[int(datas[c].tasks[b - 1])].append(arc)
+        if a != DEPOT and b != DEPOT:
+            ja, jb = int(datas[c].tasks[a - 1]), int(datas[c].tasks[b - 1])
+            between.setdefault((min(ja, jb), max(ja, jb)), []).append(arc)
+    model.leg_j = pyo.Param(model.A, initialize={(c, a, b): _leg_j(datas[c], a, b)
+                                                 for c, a, b in arcs},
+                            doc="energy of the leg + hover at its head, J")
+    model.battery_j = pyo.Param(model.C, initialize={c: float(d.battery_j)
+                                                     for c, d in enumerate(datas)},
+                                within=pyo.Any, doc="battery of the class's UAVs, J")
+    model.into_task, model.into, model.out_of, model.between = into_task, into, out_of, between
+    model.arcs_of = {c: [arc for arc in arcs if arc[0] == c] for c in range(len(classes))}
+    model.task_of = {(c, b + 1): int(t) for c, d in enumerate(datas)
+                     for b, t in enumerate(d.tasks)}
+    model.x = pyo.Var(model.A, domain=pyo.Binary, doc="1 if a UAV of the class flies the leg")
+    model.every_task_once_16ef = pyo.Constraint(model.J, rule=every_task_once_rule,
+                                                doc="one leg into every task")
+    model.flow = pyo.Constraint(list(into), rule=flow_rule, doc="in = out at every task")
+    model.fleet_size = pyo.Constraint(model.C, rule=fleet_size_rule,
+                                      doc="routes from the depot <= UAVs of the class")
+    model.two_cycles = pyo.Constraint(sorted(between), rule=two_cycles_rule,
+                                      doc="no loop between two tasks")
+    model.energy_16c_fleet = pyo.Constraint(model.C, rule=energy_fleet_rule,
+                                            doc="class energy <= battery x routes, J")
+    model.subtour_cuts = pyo.ConstraintList(doc="DFJ subtour elimination, added lazily")
+    model.deadline_16d_cuts = pyo.ConstraintList(
+        doc="route prefixes that miss a deadline (16d), added lazily")
+    model.energy_16c_cuts = pyo.ConstraintList(
+        doc="routes that need more than the battery (16c), added lazily")
+    if objective == "makespan":
+        model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
+        model.makespan_def = pyo.Constraint(model.C, rule=makespan_rule,
+                                            doc="z >= each UAV's completion time, s")
+        model.objective = pyo.Objective(expr=model.z, sense=pyo.minimize, doc="makespan, s")
+    else:
+        model.objective = pyo.Objective(rule=avg_objective_rule, sense=pyo.minimize,
+                                        doc="mean completion time over all UAVs (16), s")
+    return model, ArcModelData(classes, datas)
+
+
+def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int]]) -> None:
+    """Give the variables the values of a plan (instance task indices per UAV)."""
+    for var in model.x.values():
+        var.set_value(0)
+    slot = {i: c for c, members in enumerate(data.classes) for i in members}
+    times = []
+    for i, route in enumerate(routes):
+        if not route:
+            times.append(0.0)
+            continue
+        c = slot[i]
+        local = {int(t): b + 1 for b, t in enumerate(data.datas[c].tasks)}
+        nodes = [DEPOT, *[local[j] for j in route], DEPOT]
+        for a, b in itertools.pairwise(nodes):
+            model.x[c, a, b].set_value(1)
+        times.append(sum(_leg_s(data.datas[c], a, b)
+                         for a, b in itertools.pairwise(nodes)))
+    if hasattr(model, "z"):
+        model.z.set_value(max(times, default=0.0))
+
+
+def read_solution(model: pyo.ConcreteModel, data: ArcModelData
+                  ) -> tuple[list[list[list[int]]], list[list[list[int]]]]:
+    """Per class, its routes (node lists from the depot, without it) and its loops
+    that miss the depot (node lists)."""
+    routes, loops = [], []
+    for c in range(len(data.datas)):
+        succ: dict[int, list[int]] = {}
+        for arc in model.arcs_of[c]:
+            if (model.x[arc].value or 0.0) > 0.5:
+                succ.setdefault(arc[1], []).append(arc[2])
+        class_routes = []
+        for first in succ.pop(DEPOT, []):
+            route, a = [], first
+            while a != DEPOT:
+                route.append(a)
+                a = succ.pop(a)[0]
+            class_routes.append(route)
+        class_loops = []
+        while succ:
+            start = next(iter(succ))
+            loop, a = [], start
+            while a in succ:
+                loop.append(a)
+                a = succ.pop(a)[0]
+            class_loops.append(loop)
+        routes.append(class_routes)
+        loops.append(class_loops)
+    return routes, loops
+
+
+def _route_arcs(nodes: list[int]) -> list[tuple[int, int]]:
+    return list(zip([DEPOT, *nodes[:-1]], nodes, strict=True))
+
+
+def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
+    """Add the cuts a route of class c breaks; returns how many were added.
+
+    * deadline (16d): the route's prefix P up to the first missed deadline is
+      infeasible; the tournament cut allows at most |P| - 1 of P's first leg and the
+      legs that go forward between its tasks (together they can only form P itself);
+    * battery (16c): the route's task set S needs more than one battery, so the legs
+      of c that touch S use at most ``battery`` times the number of times c enters S.
+    """
+    cd = data.datas[c]
+    added = 0
+    t = 0.0
+    for q, (a, b) in enumerate(_route_arcs(nodes)):
+        t += _leg_s(cd, a, b)
+        if t > cd.latest_finish_s[b - 1] + EPS:
+            path = nodes[:q + 1]
+            # Forward legs among the tasks, and the first leg only out of the depot (a
+            # class of several UAVs may leave the depot towards several of them).
+            legs = [(c, DEPOT, path[0])] + [(c, u, v) for i, u in enumerate(path)
+                                            for v in path[i + 1:] if (c, u, v) in model.A]
+            model.deadline_16d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
+            added += 1
+            break
+    if cd.powered:
+        steps = [*_route_arcs(nodes), (nodes[-1], DEPOT)]
+        energy = sum(_leg_j(cd, u, v) for u, v in steps)
+        if energy > cd.battery_j + EPS:
+            inside = set(nodes)
+            touching = [arc for arc in model.arcs_of[c] if arc[1] in inside or arc[2] in inside]
+            entering = [arc for arc in touching if arc[2] in inside and arc[1] not in inside]
+            model.energy_16c_cuts.add(
+                sum(model.leg_j[arc] * model.x[arc] for arc in touching)
+                <= cd.battery_j * sum(model.x[arc] for arc in entering))
+            added += 1
+    return added
+
+
+def _cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:
+    """DFJ cut in cut form: at least one leg enters the task set from outside."""
+    legs = [arc for j in tasks for arc in model.into_task[j]
+            if arc[1] == DEPOT or int(model.task_of[arc[0], arc[1]]) not in tasks]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs) >= 1)
+
+
+SCALE = 1_000_000
+"""Leg values become integer capacities (scipy's max-flow takes integers) at this scale."""
+
+
+def _short_cut(graph: object, t: int, need: float) -> set[int] | None:
+    """The nodes on t's side of a minimum cut between node 0 and t, if the max-flow
+    falls short of ``need`` (by more than 1e-4; the integer scaling loses less)."""
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    flow = maximum_flow(graph, 0, t, method="dinic")
+    if flow.flow_value >= (need - 1e-4) * SCALE:
+        return None
+    residual = graph - flow.flow  # type: ignore[operator]
+    residual.data = np.where(residual.data > 0, residual.data, 0)
+    residual.eliminate_zeros()
+    reach = breadth_first_order(residual, 0, directed=True, return_predecessors=False)
+    return set(range(1, graph.shape[0])) - set(reach.tolist())  # type: ignore[attr-defined]
+
+
+def _graph(cap: np.ndarray) -> object:
+    from scipy.sparse import csr_matrix
+
+    return csr_matrix(np.floor(cap * SCALE).astype(np.int64))
+
+
+def violated_sets(model: pyo.ConcreteModel, n: int, tol: float = 1e-6) -> list[set[int]]:
+    """Task sets S that the (fractional) solution enters less than once, by a max-flow
+    from the depots to each task (exact separation of the DFJ cuts)."""
+    cap = np.zeros((n + 1, n + 1))
+    for arc, var in model.x.items():
+        value = var.value or 0.0
+        if value <= tol or arc[2] == DEPOT:
+            continue
+        u = 0 if arc[1] == DEPOT else int(model.task_of[arc[0], arc[1]]) + 1
+        cap[u, int(model.task_of[arc[0], arc[2]]) + 1] += value
+    graph = _graph(cap)
+    found: list[set[int]] = []
+    covered: set[int] = set()
+    for t in range(1, n + 1):
+        side = None if t - 1 in covered else _short_cut(graph, t, 1.0)
+        if side:
+            found.append({v - 1 for v in side})
+            covered |= found[-1]
+    return found
+
+
+def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData, tol: float = 1e-6
+                        ) -> list[tuple[int, set[int], int]]:
+    """(class c, node set S, node t in S) where c's legs enter S less than they enter t
+    (a generalised DFJ cut, exact separation by max-flow from c's depot)."""
+    found: list[tuple[int, set[int], int]] = []
+    for c, cd in enumerate(data.datas):
+        cap = np.zeros((cd.size + 1, cd.size + 1))
+        for arc in model.arcs_of[c]:
+            value = model.x[arc].value or 0.0
+            if value > tol and arc[2] != DEPOT:
+                cap[arc[1], arc[2]] += value
+        inflow = cap.sum(axis=0)
+        graph = _graph(cap)
+        covered: set[int] = set()
+        for t in np.argsort(-inflow).tolist():
+            if t == DEPOT or inflow[t] <= 10 * tol or t in covered:
+                continue
+            side = _short_cut(graph, t, float(inflow[t]))
+            if side:
+                found.append((c, side, t))
+                covered |= side
+    return found
+
+
+def _class_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], t: int) -> None:
+    legs_in = [arc for b in nodes for arc in model.into[c, b] if arc[1] not in nodes]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs_in)
+                           >= sum(model.x[arc] for arc in model.into[c, t]))
+
+
+def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list[int]) -> None:
+    """DFJ cut for the tasks of a loop, over the legs of every class."""
+    tasks = sorted(int(data.datas[c].tasks[b - 1]) for b in loop)
+    legs = [arc for i, ja in enumerate(tasks) for jb in tasks[i + 1:]
+            for arc in model.between.get((ja, jb), [])]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs) <= len(tasks) - 1)
+
+
+@dataclass
+class ArcOutcome:
+    """What the loop reached: the plan of its last cut-free solution (or None), the
+    best proven bound (s), whether the plan is proven optimal, and counts."""
+
+    routes: list[list[int]] | None
+    bound_s: float | None
+    optimal: bool
+    rounds: int
+    cuts: int
+    infeasible: bool = False  # a relaxation has no solution: neither has the problem
+
+
+def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float,
+                   incumbent: list[list[int]] | None = None) -> ArcOutcome:
+    """Re-solve the arc model with HiGHS (persistent, through Pyomo), adding the cuts
+    its solutions break, until one breaks none or time runs out.
+
+    Parameters
+    ----------
+    instance, objective
+        The problem (every task must be served) and the objective.
+    time_limit_s
+        Wall-clock limit.
+    incumbent
+        A feasible plan (instance task indices per UAV): the warm start of every
+        re-solve, which HiGHS uses as its cutoff.
+
+    Returns
+    -------
+    ArcOutcome
+        The bound is the best bound of any solve (each model is a relaxation).
+    """
+    from pyomo.contrib.appsi.base import TerminationCondition
+    from pyomo.contrib.appsi.solvers import Highs
+
+    from mdcopt.models.exact import HIGHS_EXACT_OPTIONS
+
+    start = time.perf_counter()
+    model, data = build_arc_model(instance, objective)
+    opt = Highs()
+    opt.config.mip_gap = 0.0
+    opt.config.load_solution = False
+    opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
+    bound: float | None = None
+    rounds = cuts = 0
+    while True:
+        # The LP with every violated DFJ cut: strong, and cheap next to the integer solves.
+        for var in model.x.values():
+            var.domain = pyo.UnitInterval
+        opt.config.warmstart = False
+        for _ in range(200):
+            left = time_limit_s - (time.perf_counter() - start)
+            if left <= 0:
+                break
+            opt.config.time_limit = left
+            res = opt.solve(model)
+            if res.termination_condition == TerminationCondition.infeasible:
+                return ArcOutcome(None, None, False, rounds, cuts, infeasible=True)
+            if res.termination_condition != TerminationCondition.optimal:
+                break
+            res.solution_loader.load_vars()
+            lp_value = float(res.best_objective_bound)
+            bound = lp_value if bound is None else max(bound, lp_value)
+            sets = violated_sets(model, instance.n)
+            class_sets = violated_class_sets(model, data)
+            if not sets and not class_sets:
+                break
+            for tasks in sets:
+                _cut_into(model, tasks)
+            for c, nodes, t in class_sets:
+                _class_cut(model, c, nodes, t)
+            cuts += len(sets) + len(class_sets)
+        for var in model.x.values():
+            var.domain = pyo.Binary
+        left = time_limit_s - (time.perf_counter() - start)
+        if left <= 0:
+            return ArcOutcome(None, bound, False, rounds, cuts)
+        if incumbent is not None:
+            set_plan(model, data, incumbent)
+            opt.config.warmstart = True
+        opt.config.time_limit = left
+        res = opt.solve(model)
+        rounds += 1
+        if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
+            value = float(res.best_objective_bound)
+            bound = value if bound is None else max(bound, value)
+        if res.termination_condition == TerminationCondition.infeasible:
+            return ArcOutcome(None, None, False, rounds, cuts, infeasible=True)
+        if res.termination_condition != TerminationCondition.optimal:
+            return ArcOutcome(None, bound, False, rounds, cuts)
+        res.solution_loader.load_vars()
+        routes, loops = read_solution(model, data)
+        added = 0
+        for c, class_loops in enumerate(loops):
+            for loop in class_loops:
+                subtour_cut(model, data, c, loop)
+                added += 1
+        for c, class_routes in enumerate(routes):
+            for route in class_routes:
+                added += route_cuts(model, data, c, route)
+        cuts += added
+        if not added:
+            plan: list[list[int]] = [[] for _ in range(instance.m)]
+            for c, class_routes in enumerate(routes):
+                for i, route in zip(data.classes[c], class_routes, strict=False):
+                    plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
+            return ArcOutcome(plan, bound, True, rounds, cuts)

@@ -1,0 +1,120 @@
+"""The arc model with lazy cuts: exact on tiny instances, valid cuts, named components."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mdcopt.generator import ScenarioConfig, generate
+from mdcopt.instance import Instance, Task, Uav
+from mdcopt.models.arc_cuts import (
+    build_arc_model,
+    read_solution,
+    set_plan,
+    solve_arc_cuts,
+    violated_class_sets,
+    violated_sets,
+)
+
+from ..conftest import make_instance
+from .brute_force import brute_force
+from .test_exact import check_against_brute_force, tiny
+
+
+def shared_depot(seed: int) -> Instance:
+    """Two or three identical UAVs at one depot (one class of several UAVs), with
+    deadlines and a battery that force several routes."""
+    rng = np.random.default_rng(1000 + seed)
+    m = int(rng.integers(2, 4))
+    x, y = map(float, rng.uniform(300, 700, 2))
+    battery = float(rng.uniform(0.5, 0.9) * 87 * 2400 / 15)
+    uavs = [Uav(f"U{i + 1}", x, y, altitude_m=20.0, speed_mps=15.0, battery_j=battery)
+            for i in range(m)]
+    tasks = [Task(f"T{j + 1}", *map(float, rng.uniform(0, 1000, 2)),
+                  transmission_s=float(rng.uniform(0, 10)),
+                  deadline_s=float(rng.uniform(40, 120)) if rng.random() < 0.6 else None)
+             for j in range(int(rng.integers(4, 7)))]
+    return make_instance(uavs, tasks, coverage_radius_m=2000.0, comm_radius_m=2000.0,
+                         name=f"shared-{seed}")
+
+
+def _check(instance: Instance, objective: str) -> None:
+    check_against_brute_force(instance, objective, model="arcs")
+
+
+@pytest.mark.parametrize("objective", ["avg", "makespan"])
+@pytest.mark.parametrize("seed", range(10))
+def test_arc_model_matches_exhaustive_search(seed, objective):
+    _check(tiny(seed, n_max=7 if seed < 2 else 6), objective)
+
+
+@pytest.mark.parametrize("objective", ["avg", "makespan"])
+@pytest.mark.parametrize("seed", range(8))
+def test_arc_model_with_a_class_of_several_uavs(seed, objective):
+    # Several routes leave one depot: the cuts must not assume a single route per depot.
+    _check(shared_depot(seed), objective)
+
+
+def test_shared_depot_instances_bind_deadlines_and_battery():
+    from mdcopt.heuristics.cd_mdc_ta import solve_cd_mdc_ta
+
+    kinds = set()
+    several = 0
+    for seed in range(8):
+        instance = shared_depot(seed)
+        kinds.update(v.constraint for v in solve_cd_mdc_ta(instance).violations)
+        truth = brute_force(instance, "avg")
+        several += truth is not None and sum(1 for r in truth[1] if r) > 1
+    assert {"deadline", "energy"} <= kinds
+    assert several >= 3
+
+
+def test_subtour_is_found_by_the_separation():
+    instance = tiny(0, n_max=7)
+    model, data = build_arc_model(instance, "avg")
+    for var in model.x.values():
+        var.set_value(0)
+    # Class 0's depot -> its first task and back, and a loop through two other tasks.
+    c, k = 0, data.datas[0].size
+    assert k >= 3
+    loop = [b for b in range(2, k + 1)
+            if (c, 2, b) in model.A and (c, b, 2) in model.A and b != 2][:1]
+    assert loop
+    model.x[c, 0, 1].set_value(1)
+    model.x[c, 1, 0].set_value(1)
+    model.x[c, 2, loop[0]].set_value(1)
+    model.x[c, loop[0], 2].set_value(1)
+    routes, loops = read_solution(model, data)
+    assert routes[c] == [[1]] and sorted(loops[c][0]) == sorted([2, loop[0]])
+    tasks = {int(data.datas[c].tasks[b - 1]) for b in (2, loop[0])}
+    assert any(tasks <= found for found in violated_sets(model, instance.n))
+    assert any(cc == c and {2, loop[0]} <= nodes for cc, nodes, _ in violated_class_sets(
+        model, data))
+
+
+def test_warm_start_plan_reads_back():
+    instance = generate(1, ScenarioConfig(tasks=8, uavs=3))
+    from mdcopt.models.routing import ortools_routes
+
+    routes = ortools_routes(instance, "avg", 1.0)
+    assert routes is not None
+    model, data = build_arc_model(instance, "avg")
+    set_plan(model, data, routes)
+    read, loops = read_solution(model, data)
+    assert not any(loops)
+    flat = sorted(tuple(int(data.datas[c].tasks[b - 1]) for b in r)
+                  for c, rs in enumerate(read) for r in rs)
+    assert flat == sorted(tuple(r) for r in routes if r)
+
+
+def test_time_limit_gives_no_optimal_claim():
+    instance = generate(0, ScenarioConfig(tasks=50, takeoff="center"))
+    outcome = solve_arc_cuts(instance, "avg", 1.0)
+    assert not outcome.optimal and outcome.routes is None
+
+
+def test_arc_model_components_are_named_after_the_paper():
+    model, _ = build_arc_model(tiny(0), "avg")
+    for name in ("every_task_once_16ef", "deadline_16d_cuts", "energy_16c_cuts",
+                 "energy_16c_fleet", "subtour_cuts", "flow", "fleet_size"):
+        assert getattr(model, name).doc
