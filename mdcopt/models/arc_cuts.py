@@ -334,7 +334,7 @@ def _short_cut(graph: object, t: int, need: float) -> set[int] | None:
     flow = maximum_flow(graph, 0, t, method="dinic")
     if flow.flow_value >= (need - 1e-4) * SCALE:
         return None
-    residual = graph - flow.flow  # type: ignore[operator]
+    residual = graph - flow.flow
     residual.data = np.where(residual.data > 0, residual.data, 0)
     residual.eliminate_zeros()
     reach = breadth_first_order(residual, 0, directed=True, return_predecessors=False)
