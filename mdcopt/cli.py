@@ -217,6 +217,9 @@ def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
                          "--time-limit" if args.time_limit is not None else "--allow-drop",
                          "solve")
     if kind == "exact":
+        if args.model == "arcs" and args.allow_drop:
+            raise InputError("the arc model serves every task; use --model auto or routes",
+                             "--allow-drop", "solve")
         options["solver"] = args.solver
         options["model"] = args.model
     return options

@@ -109,6 +109,20 @@ def test_solve_exact_makespan_and_compact(capsys):
     assert doc["status"] == "optimal" and doc["objective"] == "makespan"
 
 
+@pytest.mark.parametrize("objective", ["avg", "makespan"])
+def test_solve_exact_with_the_arc_model(capsys, objective):
+    assert main(["solve", str(DATA / "golden_2.json"), "--exact", "--model", "arcs",
+                 "--objective", objective, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    golden = json.loads((DATA / "golden_optima.json").read_text())["golden_2"][objective]
+    assert doc["status"] == "optimal" and doc["exact"]["model"] == "arcs"
+    assert doc["objective_s"] == pytest.approx(golden, rel=1e-9)
+    assert main(["solve", str(DATA / "golden_2.json"), "--exact", "--model", "arcs",
+                 "--allow-drop"]) == 2
+    err = capsys.readouterr().err
+    assert "--allow-drop" in err and len(err.strip().splitlines()) == 1
+
+
 def test_solve_option_errors(capsys):
     assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "--time-limit", "3"]) == 2
     assert "--time-limit" in capsys.readouterr().err

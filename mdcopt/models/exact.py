@@ -12,7 +12,10 @@ Method (``paper/exact.md`` has the derivation):
    route of a plan better than UB has reduced cost at most UB - LB at the final
    duals, so enumerating all of them and solving the integer master over them with
    HiGHS proves the optimum. If the enumeration is too large or time runs out, the
-   result keeps the best plan and the best proven bound.
+   result keeps the best plan and the best proven bound. This is the method where
+   every UAV class can serve at most 20 tasks (or when tasks may be dropped).
+4. Where a class can serve more, its route pricing is slow and the ng-route LP bound
+   weak: the arc model with lazily added cuts (:mod:`mdcopt.models.arc_cuts`).
 
 Every figure of the result comes from the evaluator; ``bound_s`` is the solver's proven
 bound, and the status is ``optimal`` only where the evaluator agrees with it to 1e-9.
@@ -178,10 +181,11 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
         return solve_tsp_instance(instance, objective, time_limit_s, solver)
     drop = allow_drop or bool(dropped_upfront)
     if model == "arcs" or (model == "auto" and not drop and _large_classes(instance)):
-        if drop:
-            from mdcopt.errors import SolverError
-
-            raise SolverError("--model arcs serves every task; use --model routes to drop")
+        if allow_drop:
+            raise ValueError("model 'arcs' serves every task; drop tasks with 'routes'")
+        if drop:  # tasks nobody can serve: only the route model drops them
+            return _solve_routes(instance, objective, clock, solver, allow_drop,
+                                 dropped_upfront, stats)
         return _solve_arcs(instance, objective, clock, stats)
     return _solve_routes(instance, objective, clock, solver, allow_drop, dropped_upfront, stats)
 
