@@ -179,13 +179,10 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
         from mdcopt.models.tsp import solve_tsp_instance
 
         return solve_tsp_instance(instance, objective, time_limit_s, solver)
-    drop = allow_drop or bool(dropped_upfront)
-    if model == "arcs" or (model == "auto" and not drop and _large_classes(instance)):
+    # (Tasks are dropped upfront only with allow_drop.)
+    if model == "arcs" or (model == "auto" and not allow_drop and _large_classes(instance)):
         if allow_drop:
             raise ValueError("model 'arcs' serves every task; drop tasks with 'routes'")
-        if drop:  # tasks nobody can serve: only the route model drops them
-            return _solve_routes(instance, objective, clock, solver, allow_drop,
-                                 dropped_upfront, stats)
         return _solve_arcs(instance, objective, clock, stats)
     return _solve_routes(instance, objective, clock, solver, allow_drop, dropped_upfront, stats)
 
@@ -222,6 +219,9 @@ def _solve_arcs(instance: Instance, objective: Objective, clock: _Clock,
     from mdcopt.models.arc_cuts import solve_arc_cuts
 
     stats.model = "arcs"
+    if not instance.n:
+        return _finish(instance, objective, [[] for _ in instance.uavs], 0.0, True, clock,
+                       stats, 0.0, False)
     incumbent = _incumbent(instance, objective, clock, False, stats)
     stats.warm_start = incumbent is not None
     outcome = solve_arc_cuts(instance, objective, max(0.0, clock.left()), incumbent)
@@ -236,8 +236,7 @@ def _solve_arcs(instance: Instance, objective: Objective, clock: _Clock,
     lower = trivial_bound_s(instance, objective, list(range(instance.n)))
     if outcome.bound_s is not None:
         lower = max(lower, outcome.bound_s)
-    if outcome.routes is not None:
-        stats.lp_bound_s = outcome.bound_s
+    stats.lp_bound_s = outcome.bound_s
     routes = _better(instance, objective, False, outcome.routes, incumbent)
     if not outcome.optimal and routes is None:
         stats.notes.append("no plan found in the time limit")

@@ -107,6 +107,13 @@ def test_warm_start_plan_reads_back():
     assert flat == sorted(tuple(r) for r in routes if r)
 
 
+def test_no_tasks_is_optimal_at_zero():
+    from mdcopt.models.exact import solve_exact
+
+    result = solve_exact(Instance("empty", (Uav("U1", 0.0, 0.0),), ()), "avg", 5, model="arcs")
+    assert result.status == "optimal" and result.objective_s == 0.0
+
+
 def test_time_limit_gives_no_optimal_claim():
     instance = generate(0, ScenarioConfig(tasks=50, takeoff="center"))
     outcome = solve_arc_cuts(instance, "avg", 1.0)
