@@ -9,12 +9,19 @@ forbids (16b) and tasks out of coverage (16a) have no variable at all.
 * ``every_task_once_16ef[j]``: one leg into every task, over all classes;
 * ``flow[c, a]``: a UAV of c that enters task a leaves it;
 * ``fleet_size[c]``: at most |c| routes leave the depot;
-* ``two_cycles[j, l]``: no a -> b -> a loop between two tasks;
-* ``subtour_cuts``: ``sum of x inside S <= |S| - 1`` for each loop S without the depot
-  found in a solution (Dantzig, Fulkerson, Johnson);
-* ``deadline_16d_cuts``, ``energy_16c_cuts``: a route prefix that misses a deadline,
-  or a route that needs more than the battery, is forbidden (an infeasible-path cut:
-  at most |P| - 1 of its legs), when a solution uses it.
+* ``two_cycles[j, k]``: no a -> b -> a loop between two tasks;
+* ``energy_16c_fleet[c]``: the class's legs use at most one battery per route flown;
+* ``subtour_cuts``, separated exactly by max-flow on each LP before the integer solve,
+  and for each loop of an integer solution: every task set is entered at least once
+  (Dantzig, Fulkerson, Johnson in cut form), and, per class c, c enters a set at least
+  as often as it enters any task of the set (a task c serves is reached from c's
+  depot; this is what makes the LP strong with several depots);
+* ``deadline_16d_cuts``: a route prefix P that misses a deadline is forbidden (a
+  tournament cut: at most |P| - 1 of its first leg and its forward legs);
+* ``energy_16c_cuts``: for the task set S of a route that needs more than the battery,
+  the legs touching S use at most the battery times the number of entries into S.
+
+See ``paper/exact.md`` (section 4) for why each cut is valid.
 
 The objective is linear in the legs: a route's completion time is the sum of its leg
 times and transmission times, so ``avg`` = (1/m) sum over legs of (flight time +
