@@ -22,18 +22,18 @@ from pathlib import Path
 
 import numpy as np
 
-from mdcopt.generator import ScenarioConfig, generate
+from mdcopt.experiments.families import CELLS
+from mdcopt.generator import generate
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.exact import solve_exact
 
 TSPLIB = Path(__file__).parent / "data" / "tsplib"
 KNOWN = {"eil51": 428.871756, "berlin52": 7544.365902, "st70": 677.109609,
          "eil76": 544.369053, "kroA100": 21285.443182}
-CELLS = [  # (hover, take-off, distribution), each family's cells, duplicates once
-    ("none", "corners", "random"), ("0-5", "corners", "random"), ("10-30", "corners", "random"),
-    ("0-5", "center", "random"), ("0-5", "edge", "random"),
-    ("0-5", "corners", "uniform"), ("0-5", "corners", "clustered"),
-]
+# The families' cells with m = 4, each scenario once (the take-off family's corners cell
+# is the hover family's 0-5 cell, and so on).
+PAPER_CELLS = list({(c.hover, c.takeoff, c.distribution): c
+                    for c in CELLS if c.uavs == 4}.values())
 
 
 def tsplib_instance(name: str) -> Instance:
@@ -71,13 +71,11 @@ def main() -> None:
     if args.only in (None, "paper"):
         for n in (int(v) for v in args.sizes.split(",")):
             limit = args.limit_20 if n <= 20 else args.limit_50
-            for hover, takeoff, distribution in CELLS:
-                inst = generate(args.seed, ScenarioConfig(tasks=n, uavs=4, hover=hover,
-                                                          takeoff=takeoff,
-                                                          distribution=distribution))
+            for cell in PAPER_CELLS:
+                inst = generate(args.seed, cell.config(n))
                 start = time.perf_counter()
                 result = solve_exact(inst, args.objective, time_limit_s=limit)
-                label = f"n{n} {hover} {takeoff} {distribution}"
+                label = f"n{n} {cell.hover} {cell.takeoff} {cell.distribution}"
                 print(row(label, result, time.perf_counter() - start), flush=True)
 
 

@@ -72,6 +72,15 @@ def reductions(df: pd.DataFrame, family: str, cell: str) -> dict[str, tuple[floa
     return {"time": mean_ci(time_red), "energy": mean_ci(energy_red)}
 
 
+def _gap_cells(part: pd.DataFrame, methods: list[str], column: str) -> list[str]:
+    """Each method's mean gap +- its 95 % half-width, in %, as table cells."""
+    out = []
+    for m in methods:
+        mean, half, _ = mean_ci(100 * part[part.method == m][column])
+        out.append(_fmt(mean, half, digits=2))
+    return out
+
+
 def _fmt(mean: float, half: float, digits: int = 1) -> str:
     if math.isnan(mean):
         return "-"
@@ -140,17 +149,11 @@ def summary_markdown(df: pd.DataFrame) -> str:
         part = df[(df.family == c.family) & (df.cell == c.cell)]
         if part.empty:
             continue
-        cells_txt = []
-        for m in methods:
-            mean, half, _ = mean_ci(100 * part[part.method == m].gap_to_best_bound)
-            cells_txt.append(_fmt(mean, half, digits=2))
+        cells_txt = _gap_cells(part, methods, "gap_to_best_bound")
         ex = part[part.method == "exact"]
         opt = f"{int((ex.status == 'optimal').sum())}/{len(ex)}" if len(ex) else "-"
         lines.append(f"| {c.family} | {c.cell} | " + " | ".join(cells_txt) + f" | {opt} |")
-        known_txt = []
-        for m in methods:
-            mean, half, _ = mean_ci(100 * part[part.method == m].gap_to_best_known)
-            known_txt.append(_fmt(mean, half, digits=2))
+        known_txt = _gap_cells(part, methods, "gap_to_best_known")
         gap_rows.append(f"| {c.family} | {c.cell} | " + " | ".join(known_txt) + " |")
     lines += [
         "",
@@ -171,12 +174,7 @@ def summary_markdown(df: pd.DataFrame) -> str:
         for n_txt in sorted(set(curve.cell), key=int):
             part = curve[curve.cell == n_txt]
             ex = part[part.method == "exact"]
-            cols = []
-            for m in methods:
-                if m == "exact":
-                    continue
-                mean, half, _ = mean_ci(100 * part[part.method == m].gap_to_best_bound)
-                cols.append(_fmt(mean, half, digits=2))
+            cols = _gap_cells(part, [m for m in methods if m != "exact"], "gap_to_best_bound")
             lines.append(f"| {n_txt} | {int((ex.status == 'optimal').sum())}/{len(ex)} | "
                          + " | ".join(cols) + " |")
     lines += [

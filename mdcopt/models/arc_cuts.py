@@ -47,11 +47,11 @@ import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.instance import Instance
-from mdcopt.models.routes import ClassData, class_data, uav_classes
+from mdcopt.models.highs import exact_highs
+from mdcopt.models.routes import EPS, ClassData, class_data, route_cost_s, uav_classes
 from mdcopt.result import Objective
 
 DEPOT = 0
-EPS = 1e-9
 
 
 def arc_classes(instance: Instance, objective: Objective) -> list[list[int]]:
@@ -139,7 +139,7 @@ def avg_objective_rule(model: pyo.ConcreteModel) -> pyo.Expression:
 
 def makespan_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
     """z >= completion time of the (single) UAV of class c, s."""
-    return model.z >= sum(model.leg_s[arc] * model.x[arc] for arc in model.A if arc[0] == c)
+    return model.z >= sum(model.leg_s[arc] * model.x[arc] for arc in model.arcs_of[c])
 
 
 @dataclass
@@ -235,20 +235,18 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
     for var in model.x.values():
         var.set_value(0)
     slot = {i: c for c, members in enumerate(data.classes) for i in members}
-    times = []
+    times = [0.0]
     for i, route in enumerate(routes):
         if not route:
-            times.append(0.0)
             continue
         c = slot[i]
-        local = {int(t): b + 1 for b, t in enumerate(data.datas[c].tasks)}
-        nodes = [DEPOT, *[local[j] for j in route], DEPOT]
+        local = {int(t): b for b, t in enumerate(data.datas[c].tasks)}
+        nodes = [DEPOT, *[local[j] + 1 for j in route], DEPOT]
         for a, b in itertools.pairwise(nodes):
             model.x[c, a, b].set_value(1)
-        times.append(sum(_leg_s(data.datas[c], a, b)
-                         for a, b in itertools.pairwise(nodes)))
+        times.append(route_cost_s(data.datas[c], [local[j] for j in route]))
     if hasattr(model, "z"):
-        model.z.set_value(max(times, default=0.0))
+        model.z.set_value(max(times))
 
 
 def read_solution(model: pyo.ConcreteModel, data: ArcModelData
@@ -416,14 +414,18 @@ def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list
 @dataclass
 class ArcOutcome:
     """What the loop reached: the plan of its last cut-free solution (or None), the
-    best proven bound (s), whether the plan is proven optimal, and counts."""
+    best proven bound (s), and counts."""
 
-    routes: list[list[int]] | None
+    routes: list[list[int]] | None  # only a plan that broke no cut, so an optimal one
     bound_s: float | None
-    optimal: bool
     rounds: int
     cuts: int
     infeasible: bool = False  # a relaxation has no solution: neither has the problem
+
+    @property
+    def optimal(self) -> bool:
+        """Whether the loop ended at a solution that broke no cut (proven optimal)."""
+        return self.routes is not None
 
 
 def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float,
@@ -447,16 +449,10 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
         The bound is the best bound of any solve (each model is a relaxation).
     """
     from pyomo.contrib.appsi.base import TerminationCondition
-    from pyomo.contrib.appsi.solvers import Highs
-
-    from mdcopt.models.exact import HIGHS_EXACT_OPTIONS
 
     start = time.perf_counter()
     model, data = build_arc_model(instance, objective)
-    opt = Highs()
-    opt.config.mip_gap = 0.0
-    opt.config.load_solution = False
-    opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
+    opt = exact_highs()
     bound: float | None = None
     rounds = cuts = 0
     while True:
@@ -471,7 +467,7 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             opt.config.time_limit = left
             res = opt.solve(model)
             if res.termination_condition == TerminationCondition.infeasible:
-                return ArcOutcome(None, None, False, rounds, cuts, infeasible=True)
+                return ArcOutcome(None, None, rounds, cuts, infeasible=True)
             if res.termination_condition != TerminationCondition.optimal:
                 break
             res.solution_loader.load_vars()
@@ -490,7 +486,7 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             var.domain = pyo.Binary
         left = time_limit_s - (time.perf_counter() - start)
         if left <= 0:
-            return ArcOutcome(None, bound, False, rounds, cuts)
+            return ArcOutcome(None, bound, rounds, cuts)
         if incumbent is not None:
             set_plan(model, data, incumbent)
             opt.config.warmstart = True
@@ -501,9 +497,9 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             value = float(res.best_objective_bound)
             bound = value if bound is None else max(bound, value)
         if res.termination_condition == TerminationCondition.infeasible:
-            return ArcOutcome(None, None, False, rounds, cuts, infeasible=True)
+            return ArcOutcome(None, None, rounds, cuts, infeasible=True)
         if res.termination_condition != TerminationCondition.optimal:
-            return ArcOutcome(None, bound, False, rounds, cuts)
+            return ArcOutcome(None, bound, rounds, cuts)
         res.solution_loader.load_vars()
         routes, loops = read_solution(model, data)
         added = 0
@@ -520,4 +516,4 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             for c, class_routes in enumerate(routes):
                 for i, route in zip(data.classes[c], class_routes, strict=False):
                     plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
-            return ArcOutcome(plan, bound, True, rounds, cuts)
+            return ArcOutcome(plan, bound, rounds, cuts)

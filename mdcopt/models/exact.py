@@ -33,6 +33,7 @@ import pyomo.environ as pyo
 from mdcopt.evaluator import evaluate, with_status
 from mdcopt.feasibility import alone_checks, drop_cost_s, task_blocks
 from mdcopt.instance import Instance
+from mdcopt.models.highs import exact_highs
 from mdcopt.models.route_master import MasterLP, Slot, build_route_master_model
 from mdcopt.models.routes import (
     SUBSET_DP_MAX_TASKS,
@@ -49,10 +50,6 @@ from mdcopt.models.routes import (
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
 
-HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
-                       "primal_feasibility_tolerance": 1e-9}
-"""HiGHS's defaults stop at an absolute gap of 1e-6 and let a continuous makespan
-undercut the real one by its 1e-6 feasibility tolerance; optimality claims need less."""
 PRICE_COLUMNS = 40  # new columns per slot and pricing round
 ENUMERATION_LABELS = 3_000_000
 ENUMERATION_COLUMNS = 300_000
@@ -190,8 +187,10 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
 def _large_classes(instance: Instance) -> bool:
     """Whether some UAV class can serve more tasks than the subset DP takes: there the
     route model's pricing is slow and its LP bound weak, and the arc model is better."""
-    return any(class_data(instance, c).size > SUBSET_DP_MAX_TASKS
-               for c in uav_classes(instance))
+    leaders = np.array([c[0] for c in uav_classes(instance)])
+    # class_data serves exactly the tasks each class's first UAV could serve alone.
+    return bool((alone_checks(instance, uavs=leaders).servable.sum(axis=1)
+                 > SUBSET_DP_MAX_TASKS).any())
 
 
 def _incumbent(instance: Instance, objective: Objective, clock: _Clock, drop: bool,
@@ -369,18 +368,13 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
     elif converged and lp.artificial_total() > 1e-7 and not allow_drop:
         stats.notes.append("the LP needs unserved tasks: no feasible plan may exist")
 
-    warm: set[tuple[int, int]] = set()
-    if incumbent is not None:
-        inc = [(s, _route(datas[slots[s].cls], s, r, slots))
-               for s, r in _incumbent_columns(incumbent, slots, datas)]
-        columns = _merge(columns, inc)
-        warm = {(s, r.mask) for s, r in inc}
+    columns, warm = _with_incumbent(columns, incumbent, slots, datas)
     if clock.left() <= 0:
         return _finish(instance, objective, incumbent, lower, False, clock, stats, drop_cost,
                        drop)
     plan_routes, ip_bound, ip_optimal = _solve_master_ip(
-        instance, slots, columns, objective, warm if incumbent is not None else None, clock,
-        solver, drop_cost if drop else None, stats)
+        instance, slots, columns, objective, warm, clock, solver, drop_cost if drop else None,
+        stats)
     plan_routes = _better(instance, objective, drop, plan_routes, incumbent)
     if proven_columns and ip_bound is not None:
         lower = max(lower, ip_bound)
@@ -409,12 +403,7 @@ def _restricted_ip(instance: Instance, objective: Objective, slots: list[Slot],
                    incumbent: list[list[int]] | None, clock: _Clock, solver: str,
                    stats: ExactStats) -> tuple[list[list[int]], float] | None:
     """A quick integer solve over the generated routes; its plan, scored by the evaluator."""
-    warm = None
-    if incumbent is not None:
-        inc = [(s, _route(datas[slots[s].cls], s, r, slots))
-               for s, r in _incumbent_columns(incumbent, slots, datas)]
-        columns = _merge(columns, inc)
-        warm = {(s, r.mask) for s, r in inc}
+    columns, warm = _with_incumbent(columns, incumbent, slots, datas)
     sub = _Clock(min(10.0, 0.2 * max(clock.left(), 0.0)))
     routes, _, _ = _solve_master_ip(instance, slots, columns, objective, warm, sub, solver,
                                     None, stats)
@@ -424,6 +413,18 @@ def _restricted_ip(instance: Instance, objective: Objective, slots: list[Slot],
     if not scored.feasible or scored.objective_s is None:
         return None
     return routes, float(scored.objective_s)
+
+
+def _with_incumbent(columns: list[tuple[int, Route]], incumbent: list[list[int]] | None,
+                    slots: list[Slot], datas: list[ClassData]
+                    ) -> tuple[list[tuple[int, Route]], set[tuple[int, int]] | None]:
+    """The columns with the incumbent's routes among them, and the incumbent's
+    (slot, mask) pairs for the warm start (None without an incumbent)."""
+    if incumbent is None:
+        return columns, None
+    inc = [(s, _route(datas[slots[s].cls], s, r, slots))
+           for s, r in _incumbent_columns(incumbent, slots, datas)]
+    return _merge(columns, inc), {(s, r.mask) for s, r in inc}
 
 
 def _route(data: ClassData, slot: int, local: list[int], slots: list[Slot]) -> Route:
@@ -575,14 +576,10 @@ def _run_pyomo(model: pyo.ConcreteModel, solver: str, time_left_s: float, warm: 
     limit = max(1.0, time_left_s)
     if solver == "appsi_highs":
         from pyomo.contrib.appsi.base import TerminationCondition
-        from pyomo.contrib.appsi.solvers import Highs
 
-        opt = Highs()
+        opt = exact_highs()
         opt.config.time_limit = limit
-        opt.config.mip_gap = 0.0
-        opt.config.load_solution = False
         opt.config.warmstart = warm
-        opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
         res = opt.solve(model)
         if res.best_feasible_objective is not None:
             res.solution_loader.load_vars()

@@ -474,10 +474,9 @@ class NgRelaxation:
                 new = np.ones(1 << g, dtype=np.int64)  # bit 0: b itself
                 if present.any():
                     new = new | (bits[:, present] << keep[present][None, :]).sum(axis=1)
-                blocked = pos[i, b] >= 0 and True
-                target = np.where(
-                    (bits[:, pos[i, b]] == 1) if blocked else np.zeros(1 << g, bool), -1, new)
-                self.to[i, b] = target
+                if pos[i, b] >= 0:  # b is in i's memory neighbourhood: barred if remembered
+                    new = np.where(bits[:, pos[i, b]] == 1, -1, new)
+                self.to[i, b] = new
 
     def _arc_costs(self, duals: NDArray[np.float64], weight: float) -> tuple[np.ndarray, ...]:
         data = self.data

@@ -106,16 +106,12 @@ def solve_tsp(xy: np.ndarray, time_limit_s: float = 60.0) -> tuple[list[int] | N
         pts = xy[[0, *tour, 0]]
         return tour, float(np.hypot(*np.diff(pts, axis=0).T).sum()), True
     from pyomo.contrib.appsi.base import TerminationCondition
-    from pyomo.contrib.appsi.solvers import Highs
 
-    from mdcopt.models.exact import HIGHS_EXACT_OPTIONS
+    from mdcopt.models.highs import exact_highs
 
     start = time.perf_counter()
     model = build_tsp_model(xy)
-    opt = Highs()
-    opt.config.mip_gap = 0.0
-    opt.config.load_solution = False
-    opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
+    opt = exact_highs()
     bound = 0.0
     while True:
         left = time_limit_s - (time.perf_counter() - start)
