@@ -18,8 +18,10 @@ forbids (16b) and tasks out of coverage (16a) have no variable at all.
   depot; this is what makes the LP strong with several depots);
 * ``deadline_16d_cuts``: a route prefix P that misses a deadline is forbidden (a
   tournament cut: at most |P| - 1 of its first leg and its forward legs);
-* ``energy_16c_cuts``: for the task set S of a route that needs more than the battery,
-  the legs touching S use at most the battery times the number of entries into S.
+* ``energy_16c_cuts``: for a task set S, the legs touching S, with the least energy
+  spent before each task S is entered from and after each task it is left to, use at
+  most one battery per entry (:func:`energy_cut`); added for the task set of each
+  route of a solution that needs more than the battery.
 
 See ``paper/exact.md`` (section 4) for why each cut is valid.
 
@@ -31,9 +33,12 @@ so the LP relaxation is the strong, TSP-like one, and deadlines and battery ente
 only where a solution breaks them.
 
 HiGHS has no lazy-constraint callback, so the cuts are added between re-solves of the
-persistent model (as in :mod:`mdcopt.models.tsp`). Every model solved is a relaxation
-of the problem, so its bound is a proven lower bound; a solution that needs no cut is a
-feasible plan, and then the solve proves it optimal.
+persistent model (as in :mod:`mdcopt.models.tsp`), for the solve's final solution and
+for the improving solutions it reported on the way
+(:class:`mdcopt.models.highs.ImprovingSolutions`). :func:`solve_arc_cuts` branches on
+the number of routes flown (``route_count``). Every model solved is a relaxation of
+its branch, so its bound is a proven lower bound there; a solution that needs no cut
+is a feasible plan, and then the solve proves it optimal within its branch.
 """
 
 from __future__ import annotations
@@ -46,8 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 import pyomo.environ as pyo
 
-from mdcopt.instance import Instance
-from mdcopt.models.highs import exact_highs
+from mdcopt.instance import REL_TOL, Instance
+from mdcopt.models.highs import ImprovingSolutions, exact_highs
 from mdcopt.models.routes import EPS, ClassData, class_data, route_cost_s, uav_classes
 from mdcopt.result import Objective
 
@@ -235,7 +240,6 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
     for var in model.x.values():
         var.set_value(0)
     slot = {i: c for c, members in enumerate(data.classes) for i in members}
-    times = [0.0]
     for i, route in enumerate(routes):
         if not route:
             continue
@@ -244,20 +248,35 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
         nodes = [DEPOT, *[local[j] + 1 for j in route], DEPOT]
         for a, b in itertools.pairwise(nodes):
             model.x[c, a, b].set_value(1)
-        times.append(route_cost_s(data.datas[c], [local[j] for j in route]))
     if hasattr(model, "z"):
-        model.z.set_value(max(times))
+        model.z.set_value(plan_cost_s(data, "makespan", routes))
 
 
-def read_solution(model: pyo.ConcreteModel, data: ArcModelData
+def plan_cost_s(data: ArcModelData, objective: Objective, plan: list[list[int]]) -> float:
+    """The model's objective for a plan (instance task indices per UAV), s."""
+    slot = {i: c for c, members in enumerate(data.classes) for i in members}
+    times = []
+    for i, route in enumerate(plan):
+        if route:
+            cd = data.datas[slot[i]]
+            local = {int(t): b for b, t in enumerate(cd.tasks)}
+            times.append(route_cost_s(cd, [local[j] for j in route]))
+    if objective == "makespan":
+        return max(times, default=0.0)
+    return sum(times) / len(plan) if plan else 0.0
+
+
+def read_solution(model: pyo.ConcreteModel, data: ArcModelData,
+                  values: dict[tuple[int, int, int], float] | None = None
                   ) -> tuple[list[list[list[int]]], list[list[list[int]]]]:
     """Per class, its routes (node lists from the depot, without it) and its loops
-    that miss the depot (node lists)."""
+    that miss the depot (node lists); of the variables' values, or of ``values``."""
     routes, loops = [], []
     for c in range(len(data.datas)):
         succ: dict[int, list[int]] = {}
         for arc in model.arcs_of[c]:
-            if (model.x[arc].value or 0.0) > 0.5:
+            value = model.x[arc].value if values is None else values.get(arc)
+            if (value or 0.0) > 0.5:
                 succ.setdefault(arc[1], []).append(arc[2])
         class_routes = []
         for first in succ.pop(DEPOT, []):
@@ -279,8 +298,53 @@ def read_solution(model: pyo.ConcreteModel, data: ArcModelData
     return routes, loops
 
 
+def solution_cuts(model: pyo.ConcreteModel, data: ArcModelData,
+                  routes: list[list[list[int]]], loops: list[list[list[int]]],
+                  seen: set[tuple[int, ...]]) -> int:
+    """Add the cuts an integer solution breaks (a DFJ cut per loop, :func:`route_cuts`
+    per route), skipping routes and loops in ``seen``; returns how many were added."""
+    added = 0
+    for c, class_loops in enumerate(loops):
+        for loop in class_loops:
+            key = (-1, c, *sorted(loop))
+            if key not in seen:
+                seen.add(key)
+                subtour_cut(model, data, c, loop)
+                added += 1
+    for c, class_routes in enumerate(routes):
+        for route in class_routes:
+            key = (c, *route)
+            if key not in seen:
+                seen.add(key)
+                added += route_cuts(model, data, c, route)
+    return added
+
+
+def _recorded(model: pyo.ConcreteModel, data: ArcModelData, arcs: list[tuple[int, int, int]],
+              values: np.ndarray) -> tuple[list[list[list[int]]], list[list[list[int]]]] | None:
+    """A solution recorded during a solve, read like :func:`read_solution`; None if it
+    is not a set of routes and loops (every task entered once and left)."""
+    on = {arc: 1.0 for arc, value in zip(arcs, values.tolist(), strict=True) if value > 0.5}
+    into: dict[int, int] = {}
+    for arc in on:
+        task = model.task_of[arc[0], arc[2]] if arc[2] != DEPOT else None
+        if task is not None:
+            into[task] = into.get(task, 0) + 1
+    if len(into) != len(model.J) or any(v != 1 for v in into.values()):
+        return None
+    try:
+        return read_solution(model, data, on)
+    except (KeyError, IndexError):
+        return None
+
+
 def _route_arcs(nodes: list[int]) -> list[tuple[int, int]]:
     return list(zip([DEPOT, *nodes[:-1]], nodes, strict=True))
+
+
+def battery_cap_j(data: ClassData) -> float:
+    """The battery with the evaluator's tolerance (:func:`mdcopt.instance.within`), J."""
+    return data.battery_j + REL_TOL * max(1.0, data.battery_j)
 
 
 def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
@@ -289,8 +353,8 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
     * deadline (16d): the route's prefix P up to the first missed deadline is
       infeasible; the tournament cut allows at most |P| - 1 of P's first leg and the
       legs that go forward between its tasks (together they can only form P itself);
-    * battery (16c): the route's task set S needs more than one battery, so the legs
-      of c that touch S use at most ``battery`` times the number of times c enters S.
+    * battery (16c): if the route needs more than the battery, the energy cut
+      (:func:`energy_cut`) of its task set.
     """
     cd = data.datas[c]
     added = 0
@@ -308,16 +372,50 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
             break
     if cd.powered:
         steps = [*_route_arcs(nodes), (nodes[-1], DEPOT)]
-        energy = sum(_leg_j(cd, u, v) for u, v in steps)
-        if energy > cd.battery_j + EPS:
-            inside = set(nodes)
-            touching = [arc for arc in model.arcs_of[c] if arc[1] in inside or arc[2] in inside]
-            entering = [arc for arc in touching if arc[2] in inside and arc[1] not in inside]
-            model.energy_16c_cuts.add(
-                sum(model.leg_j[arc] * model.x[arc] for arc in touching)
-                <= cd.battery_j * sum(model.x[arc] for arc in entering))
+        if sum(_leg_j(cd, u, v) for u, v in steps) > battery_cap_j(cd):
+            energy_cut(model, data, c, set(nodes))
             added += 1
     return added
+
+
+def _reach_j(data: ClassData, node: int) -> float:
+    """Least energy spent before leaving ``node`` (with its hover): 0 at the depot."""
+    return 0.0 if node == DEPOT else float(data.out_j[node - 1])
+
+
+def _home_j(data: ClassData, node: int) -> float:
+    """Least energy still needed after arriving at ``node``: 0 at the depot."""
+    return 0.0 if node == DEPOT else float(data.back_j[node - 1])
+
+
+def energy_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: set[int]) -> None:
+    """The energy cut (16c) of class c for a task node set S, valid for every S::
+
+        sum over legs touching S of e * x + sum over legs S -> task w of home(w) * x
+            <= sum over legs u -> S of (B - reach(u)) * x
+
+    with reach(u) = depot -> u energy with u's hover (0 for the depot) and home(w) =
+    w -> depot energy (0 for the depot). A route that enters S once, from u, and leaves
+    it once, to w, has spent at least reach(u) before u and needs home(w) after w, by
+    the triangle inequality; so the left side is at most its energy <= B. A route that
+    enters S k times gets k B - sum reach on the right, and between leaving to w and
+    re-entering from u it flies w -> u at least, where home(w) + reach(u) <= B + e(w,u)
+    holds because both tasks can be served alone (each depot leg is at most half a
+    battery).
+    """
+    cd = data.datas[c]
+    cap = battery_cap_j(cd)
+    terms = []
+    for arc in model.arcs_of[c]:
+        _, a, b = arc
+        if a in nodes:
+            coef = model.leg_j[arc] + (0.0 if b in nodes else _home_j(cd, b))
+        elif b in nodes:
+            coef = model.leg_j[arc] - cap + _reach_j(cd, a)
+        else:
+            continue
+        terms.append(coef * model.x[arc])
+    model.energy_16c_cuts.add(sum(terms) <= 0)
 
 
 def _cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:
@@ -413,25 +511,56 @@ def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list
 
 @dataclass
 class ArcOutcome:
-    """What the loop reached: the plan of its last cut-free solution (or None), the
-    best proven bound (s), and counts."""
+    """What the loop reached: the best plan it proved optimal within its branch (or
+    None), the best proven bound (s), whether every branch is closed, and counts."""
 
-    routes: list[list[int]] | None  # only a plan that broke no cut, so an optimal one
+    routes: list[list[int]] | None  # a plan that broke no cut
     bound_s: float | None
     rounds: int
     cuts: int
-    infeasible: bool = False  # a relaxation has no solution: neither has the problem
+    infeasible: bool = False  # no branch has a solution: neither has the problem
+    closed: bool = False  # every branch closed: the best of routes and the incumbent
 
     @property
     def optimal(self) -> bool:
-        """Whether the loop ended at a solution that broke no cut (proven optimal)."""
-        return self.routes is not None
+        """Whether the loop proved its best plan (or the incumbent) optimal."""
+        return self.closed and not self.infeasible
+
+
+@dataclass
+class _Branch:
+    """The solutions that fly exactly ``routes`` routes, and what is known of them."""
+
+    routes: int
+    bound_s: float = -math.inf
+    closed: bool = False
+
+
+def _plan_of(instance: Instance, data: ArcModelData, routes: list[list[list[int]]]
+             ) -> list[list[int]]:
+    plan: list[list[int]] = [[] for _ in range(instance.m)]
+    for c, class_routes in enumerate(routes):
+        for i, route in zip(data.classes[c], class_routes, strict=False):
+            plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
+    return plan
 
 
 def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float,
                    incumbent: list[list[int]] | None = None) -> ArcOutcome:
     """Re-solve the arc model with HiGHS (persistent, through Pyomo), adding the cuts
-    its solutions break, until one breaks none or time runs out.
+    its solutions break, in branches on the number of routes flown, until every
+    branch is closed or time runs out.
+
+    Branching on the number of routes (a classical branching of vehicle routing) keeps
+    the solutions of a branch apart from those with fewer routes, which the
+    relaxation favours: with aggregated legs it sees one battery per route only
+    summed over the routes, so its cheapest solutions fly one overlong route and
+    few others. Each round takes the open branch with the lowest bound, solves its LP
+    with every violated connectivity cut, then its integer model, and adds the cuts
+    the integer solutions (the final one and those HiGHS found on the way) break. A
+    branch closes when its bound reaches the best plan known, when it has no
+    solution, or when its optimum breaks no cut. Every cut is valid for the problem,
+    so all branches share them.
 
     Parameters
     ----------
@@ -440,39 +569,75 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
     time_limit_s
         Wall-clock limit.
     incumbent
-        A feasible plan (instance task indices per UAV): the warm start of every
-        re-solve, which HiGHS uses as its cutoff.
+        A feasible plan (instance task indices per UAV): the warm start of the
+        re-solves of its branch, which HiGHS uses as its cutoff, and the plan a branch
+        must beat.
 
     Returns
     -------
     ArcOutcome
-        The bound is the best bound of any solve (each model is a relaxation).
+        The bound is the least bound over the branches (each model is a relaxation of
+        its branch).
     """
     from pyomo.contrib.appsi.base import TerminationCondition
 
     start = time.perf_counter()
     model, data = build_arc_model(instance, objective)
+    flown = sum(model.x[arc] for c in range(len(data.datas)) for arc in model.out_of[c, DEPOT])
+    model.routes_min = pyo.Param(initialize=0, mutable=True, doc="routes in the branch, min")
+    model.routes_max = pyo.Param(initialize=instance.m, mutable=True,
+                                 doc="routes in the branch, max")
+    model.route_count = pyo.Constraint(
+        expr=pyo.inequality(model.routes_min, flown, model.routes_max),
+        doc="the branch's number of routes")
     opt = exact_highs()
-    bound: float | None = None
+    arcs = list(model.A)
+    found: ImprovingSolutions | None = None
+    branches = [_Branch(r) for r in range(1, instance.m + 1)]
+    best: list[list[int]] | None = None
+    best_s = math.inf if incumbent is None else plan_cost_s(data, objective, incumbent)
+    fits = None if incumbent is None else sum(1 for r in incumbent if r)
     rounds = cuts = 0
+
+    def outcome() -> ArcOutcome:
+        bounds = [b.bound_s for b in branches]
+        low = min(bounds) if bounds else math.inf
+        infeasible = low == math.inf and best_s == math.inf
+        bound = None if infeasible or low == -math.inf else min(low, best_s)
+        return ArcOutcome(best, bound, rounds, cuts, infeasible=infeasible,
+                          closed=all(b.closed for b in branches))
+
+    def reached(branch: _Branch) -> bool:
+        return branch.bound_s >= best_s - REL_TOL / 10 * max(1.0, abs(best_s))
+
     while True:
+        left = time_limit_s - (time.perf_counter() - start)
+        for branch in branches:
+            if not branch.closed and reached(branch):
+                branch.closed = True
+        open_ = [b for b in branches if not b.closed]
+        if not open_ or left <= 0:
+            return outcome()
+        branch = min(open_, key=lambda b: (b.bound_s, b.routes))
+        model.routes_min.set_value(branch.routes)
+        model.routes_max.set_value(branch.routes)
         # The LP with every violated DFJ cut: strong, and cheap next to the integer solves.
         for var in model.x.values():
             var.domain = pyo.UnitInterval
         opt.config.warmstart = False
+        stopped = False  # by the time limit
         for _ in range(200):
             left = time_limit_s - (time.perf_counter() - start)
-            if left <= 0:
-                break
             opt.config.time_limit = left
-            res = opt.solve(model)
-            if res.termination_condition == TerminationCondition.infeasible:
-                return ArcOutcome(None, None, rounds, cuts, infeasible=True)
-            if res.termination_condition != TerminationCondition.optimal:
+            res = opt.solve(model) if left > 0 else None
+            if res is not None and res.termination_condition == TerminationCondition.infeasible:
+                branch.bound_s, branch.closed = math.inf, True
+                break
+            if res is None or res.termination_condition != TerminationCondition.optimal:
+                stopped = True
                 break
             res.solution_loader.load_vars()
-            lp_value = float(res.best_objective_bound)
-            bound = lp_value if bound is None else max(bound, lp_value)
+            branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
             sets = violated_sets(model, instance.n)
             class_sets = violated_class_sets(model, data)
             if not sets and not class_sets:
@@ -482,38 +647,44 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             for c, nodes, t in class_sets:
                 _class_cut(model, c, nodes, t)
             cuts += len(sets) + len(class_sets)
+        if stopped:
+            return outcome()
+        if branch.closed or reached(branch):
+            continue
         for var in model.x.values():
             var.domain = pyo.Binary
-        left = time_limit_s - (time.perf_counter() - start)
-        if left <= 0:
-            return ArcOutcome(None, bound, rounds, cuts)
-        if incumbent is not None:
+        if incumbent is not None and fits == branch.routes:
             set_plan(model, data, incumbent)
             opt.config.warmstart = True
+        left = time_limit_s - (time.perf_counter() - start)
+        if left <= 0:
+            return outcome()
         opt.config.time_limit = left
+        if found is None:
+            found = ImprovingSolutions(opt, [model.x[arc] for arc in arcs])
+        found.take()
         res = opt.solve(model)
         rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
-            value = float(res.best_objective_bound)
-            bound = value if bound is None else max(bound, value)
+            branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
         if res.termination_condition == TerminationCondition.infeasible:
-            return ArcOutcome(None, None, rounds, cuts, infeasible=True)
+            branch.bound_s, branch.closed = math.inf, True
+            continue
         if res.termination_condition != TerminationCondition.optimal:
-            return ArcOutcome(None, bound, rounds, cuts)
+            return outcome()
         res.solution_loader.load_vars()
         routes, loops = read_solution(model, data)
-        added = 0
-        for c, class_loops in enumerate(loops):
-            for loop in class_loops:
-                subtour_cut(model, data, c, loop)
-                added += 1
-        for c, class_routes in enumerate(routes):
-            for route in class_routes:
-                added += route_cuts(model, data, c, route)
-        cuts += added
+        seen: set[tuple[int, ...]] = set()
+        added = solution_cuts(model, data, routes, loops, seen)
         if not added:
-            plan: list[list[int]] = [[] for _ in range(instance.m)]
-            for c, class_routes in enumerate(routes):
-                for i, route in zip(data.classes[c], class_routes, strict=False):
-                    plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
-            return ArcOutcome(plan, bound, rounds, cuts)
+            # The branch's optimum breaks nothing: a plan, optimal within the branch.
+            plan = _plan_of(instance, data, routes)
+            value = plan_cost_s(data, objective, plan)
+            branch.bound_s, branch.closed = max(branch.bound_s, value), True
+            if value < best_s:
+                best, best_s = plan, value
+        for values in found.take():
+            other = _recorded(model, data, arcs, values)
+            if other is not None:
+                added += solution_cuts(model, data, *other, seen)
+        cuts += added

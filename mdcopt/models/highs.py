@@ -24,3 +24,44 @@ def exact_highs() -> Any:
     opt.config.load_solution = False
     opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
     return opt
+
+
+class ImprovingSolutions:
+    """The integer solutions HiGHS finds while it solves (its improving incumbents), as
+    values of the given variables, through highspy's improving-solution callback.
+
+    The cut loops separate these too: each one HiGHS passes on its way to the
+    relaxation's optimum is a solution of the relaxation, and its broken cuts are as
+    valid as the optimum's. Uses the persistent solver's highspy object, which exists
+    after the first solve; if this Pyomo version does not expose it, nothing is
+    recorded (the loop then sees only the final solutions, as before).
+    """
+
+    def __init__(self, opt: Any, variables: list[Any]):
+        self.solutions: list[Any] = []
+        self._cols = None
+        highs = getattr(opt, "_solver_model", None)
+        var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
+        if highs is None or var_map is None or not hasattr(highs, "cbMipImprovingSolution"):
+            return
+        import numpy as np
+
+        self._cols = np.array([var_map[id(v)] for v in variables], dtype=np.int64)
+        highs.cbMipImprovingSolution.subscribe(self._record)
+
+    @property
+    def active(self) -> bool:
+        """Whether the callback is subscribed."""
+        return self._cols is not None
+
+    def _record(self, event: Any) -> None:
+        import numpy as np
+
+        values = np.asarray(event.data_out.mip_solution, dtype=float)
+        if self._cols is not None and values.size > int(self._cols.max(initial=-1)):
+            self.solutions.append(values[self._cols].copy())
+
+    def take(self) -> list[Any]:
+        """The solutions recorded since the last call."""
+        out, self.solutions = self.solutions, []
+        return out

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.arc_cuts import (
     build_arc_model,
+    energy_cut,
     read_solution,
+    route_cuts,
     set_plan,
     solve_arc_cuts,
     violated_class_sets,
@@ -125,3 +131,84 @@ def test_arc_model_components_are_named_after_the_paper():
     for name in ("every_task_once_16ef", "deadline_16d_cuts", "energy_16c_cuts",
                  "energy_16c_fleet", "subtour_cuts", "flow", "fleet_size"):
         assert getattr(model, name).doc
+
+
+def _fly(model, data, c, routes):
+    """Set the variables to the routes (node lists of class c), legs the model has."""
+    for var in model.x.values():
+        var.set_value(0)
+    for route in routes:
+        nodes = [0, *route, 0]
+        for a, b in itertools.pairwise(nodes):
+            model.x[c, a, b].set_value(1)
+
+
+def _route_j(cd, route):
+    """Energy of a route (class nodes 1..k), J."""
+    e = cd.out_j[route[0] - 1] + cd.back_j[route[-1] - 1]
+    return e + sum(cd.leg_j[a - 1, b - 1] for a, b in itertools.pairwise(route))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_energy_cut_holds_for_routes_within_the_battery(seed):
+    # The cut is claimed valid for every task set S, also for routes that enter S
+    # several times: random routes within the battery, random S.
+    import pyomo.environ as pyo
+
+    rng = np.random.default_rng(seed)
+    instance = shared_depot(int(rng.integers(0, 8)))
+    model, data = build_arc_model(instance, "avg")
+    cd = data.datas[0]
+    routes, route = [], []
+    for b in (rng.permutation(cd.size) + 1).tolist():
+        if route and _route_j(cd, [*route, b]) > cd.battery_j:
+            routes.append(route)
+            route = []
+        route.append(b)
+    routes.append(route)
+    assert all(_route_j(cd, r) <= cd.battery_j for r in routes)
+    _fly(model, data, 0, routes)
+    nodes = {b for b in range(1, cd.size + 1) if rng.random() < 0.5} or {1}
+    energy_cut(model, data, 0, nodes)
+    cut = model.energy_16c_cuts[len(model.energy_16c_cuts)]
+    assert pyo.value(cut.body) <= 1e-6 * cd.battery_j
+
+
+def test_energy_cut_cuts_off_a_route_over_the_battery():
+    import pyomo.environ as pyo
+
+    instance = shared_depot(0)
+    model, data = build_arc_model(instance, "avg")
+    cd = data.datas[0]
+    route = list(range(1, cd.size + 1))
+    assert _route_j(cd, route) > cd.battery_j
+    _fly(model, data, 0, [route])
+    assert route_cuts(model, data, 0, route) >= 1
+    cut = model.energy_16c_cuts[len(model.energy_16c_cuts)]
+    assert pyo.value(cut.body) > 0
+
+
+def test_improving_solutions_are_recorded():
+    # HiGHS reports the incumbents it finds; the loop separates them too.
+    import pyomo.environ as pyo
+
+    from mdcopt.models.highs import ImprovingSolutions, exact_highs
+
+    model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
+    opt = exact_highs()
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval
+    opt.solve(model)
+    for var in model.x.values():
+        var.domain = pyo.Binary
+    variables = list(model.x.values())
+    found = ImprovingSolutions(opt, variables)
+    assert found.active
+    res = opt.solve(model)
+    res.solution_loader.load_vars()
+    solutions = found.take()
+    assert solutions and found.take() == []
+    last = solutions[-1]
+    assert last.shape == (len(variables),)
+    assert np.allclose(last, [v.value for v in variables], atol=1e-6)
