@@ -529,11 +529,27 @@ class ArcOutcome:
 
 @dataclass
 class _Branch:
-    """The solutions that fly exactly ``routes`` routes, and what is known of them."""
+    """The solutions that fly ``fewest`` to ``most`` routes, and what is known of them."""
 
-    routes: int
+    fewest: int
+    most: int
     bound_s: float = -math.inf
     closed: bool = False
+
+
+def route_branches(m: int, objective: Objective, by_count: bool | None = None) -> list[_Branch]:
+    """The branches of :func:`solve_arc_cuts`: one per number of routes for ``avg``,
+    whose relaxation favours too few, overlong routes; one for every count for
+    ``makespan``, where fewer routes only lengthen the longest. Measured (n = 50, the
+    seven paper cells, 120 s): by count, makespan proved the corners hover-none cell
+    (one branch: 3.8 %) but left the centre and edge cells at 41 % and 27 % (one
+    branch: 14 % and 10 %); the branches without OR-Tools' plan start without a cutoff.
+    """
+    if by_count is None:
+        by_count = objective == "avg"
+    if by_count:
+        return [_Branch(r, r) for r in range(1, m + 1)]
+    return [_Branch(1, m)]
 
 
 def _plan_of(instance: Instance, data: ArcModelData, routes: list[list[list[int]]]
@@ -593,7 +609,7 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
     opt = exact_highs()
     arcs = list(model.A)
     found: ImprovingSolutions | None = None
-    branches = [_Branch(r) for r in range(1, instance.m + 1)]
+    branches = route_branches(instance.m, objective)
     best: list[list[int]] | None = None
     best_s = math.inf if incumbent is None else plan_cost_s(data, objective, incumbent)
     fits = None if incumbent is None else sum(1 for r in incumbent if r)
@@ -618,9 +634,9 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
         open_ = [b for b in branches if not b.closed]
         if not open_ or left <= 0:
             return outcome()
-        branch = min(open_, key=lambda b: (b.bound_s, b.routes))
-        model.routes_min.set_value(branch.routes)
-        model.routes_max.set_value(branch.routes)
+        branch = min(open_, key=lambda b: (b.bound_s, b.fewest))
+        model.routes_min.set_value(branch.fewest)
+        model.routes_max.set_value(branch.most)
         # The LP with every violated DFJ cut: strong, and cheap next to the integer solves.
         for var in model.x.values():
             var.domain = pyo.UnitInterval
@@ -653,7 +669,7 @@ def solve_arc_cuts(instance: Instance, objective: Objective, time_limit_s: float
             continue
         for var in model.x.values():
             var.domain = pyo.Binary
-        if incumbent is not None and fits == branch.routes:
+        if incumbent is not None and fits is not None and branch.fewest <= fits <= branch.most:
             set_plan(model, data, incumbent)
             opt.config.warmstart = True
         left = time_limit_s - (time.perf_counter() - start)

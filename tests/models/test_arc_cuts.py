@@ -212,3 +212,10 @@ def test_improving_solutions_are_recorded():
     last = solutions[-1]
     assert last.shape == (len(variables),)
     assert np.allclose(last, [v.value for v in variables], atol=1e-6)
+
+
+def test_branches_split_avg_by_route_count_and_keep_makespan_whole():
+    from mdcopt.models.arc_cuts import route_branches
+
+    assert [(b.fewest, b.most) for b in route_branches(3, "avg")] == [(1, 1), (2, 2), (3, 3)]
+    assert [(b.fewest, b.most) for b in route_branches(3, "makespan")] == [(1, 3)]
