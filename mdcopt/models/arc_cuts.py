@@ -537,7 +537,7 @@ class _Branch:
     closed: bool = False
 
 
-def route_branches(m: int, objective: Objective, by_count: bool | None = None) -> list[_Branch]:
+def route_branches(m: int, objective: Objective) -> list[_Branch]:
     """The branches of :func:`solve_arc_cuts`: one per number of routes for ``avg``,
     whose relaxation favours too few, overlong routes; one for every count for
     ``makespan``, where fewer routes only lengthen the longest. Measured (n = 50, the
@@ -545,9 +545,7 @@ def route_branches(m: int, objective: Objective, by_count: bool | None = None) -
     (one branch: 3.8 %) but left the centre and edge cells at 41 % and 27 % (one
     branch: 14 % and 10 %); the branches without OR-Tools' plan start without a cutoff.
     """
-    if by_count is None:
-        by_count = objective == "avg"
-    if by_count:
+    if objective == "avg":
         return [_Branch(r, r) for r in range(1, m + 1)]
     return [_Branch(1, m)]
 

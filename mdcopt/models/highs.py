@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
                        "primal_feasibility_tolerance": 1e-9}
 """HiGHS's defaults stop at an absolute gap of 1e-6 and let a continuous makespan
@@ -34,18 +36,16 @@ class ImprovingSolutions:
     relaxation's optimum is a solution of the relaxation, and its broken cuts are as
     valid as the optimum's. Uses the persistent solver's highspy object, which exists
     after the first solve; if this Pyomo version does not expose it, nothing is
-    recorded (the loop then sees only the final solutions, as before).
+    recorded and the loops see only each solve's final solution.
     """
 
     def __init__(self, opt: Any, variables: list[Any]):
-        self.solutions: list[Any] = []
-        self._cols = None
+        self.solutions: list[np.ndarray] = []
+        self._cols: np.ndarray | None = None
         highs = getattr(opt, "_solver_model", None)
         var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
         if highs is None or var_map is None or not hasattr(highs, "cbMipImprovingSolution"):
             return
-        import numpy as np
-
         self._cols = np.array([var_map[id(v)] for v in variables], dtype=np.int64)
         highs.cbMipImprovingSolution.subscribe(self._record)
 
@@ -55,13 +55,11 @@ class ImprovingSolutions:
         return self._cols is not None
 
     def _record(self, event: Any) -> None:
-        import numpy as np
-
         values = np.asarray(event.data_out.mip_solution, dtype=float)
         if self._cols is not None and values.size > int(self._cols.max(initial=-1)):
             self.solutions.append(values[self._cols].copy())
 
-    def take(self) -> list[Any]:
+    def take(self) -> list[np.ndarray]:
         """The solutions recorded since the last call."""
         out, self.solutions = self.solutions, []
         return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pyomo.environ as pyo
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -15,12 +16,14 @@ from mdcopt.models.arc_cuts import (
     build_arc_model,
     energy_cut,
     read_solution,
+    route_branches,
     route_cuts,
     set_plan,
     solve_arc_cuts,
     violated_class_sets,
     violated_sets,
 )
+from mdcopt.models.highs import ImprovingSolutions, exact_highs
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -154,8 +157,6 @@ def _route_j(cd, route):
 def test_energy_cut_holds_for_routes_within_the_battery(seed):
     # The cut is claimed valid for every task set S, also for routes that enter S
     # several times: random routes within the battery, random S.
-    import pyomo.environ as pyo
-
     rng = np.random.default_rng(seed)
     instance = shared_depot(int(rng.integers(0, 8)))
     model, data = build_arc_model(instance, "avg")
@@ -176,8 +177,6 @@ def test_energy_cut_holds_for_routes_within_the_battery(seed):
 
 
 def test_energy_cut_cuts_off_a_route_over_the_battery():
-    import pyomo.environ as pyo
-
     instance = shared_depot(0)
     model, data = build_arc_model(instance, "avg")
     cd = data.datas[0]
@@ -191,10 +190,6 @@ def test_energy_cut_cuts_off_a_route_over_the_battery():
 
 def test_improving_solutions_are_recorded():
     # HiGHS reports the incumbents it finds; the loop separates them too.
-    import pyomo.environ as pyo
-
-    from mdcopt.models.highs import ImprovingSolutions, exact_highs
-
     model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
     opt = exact_highs()
     for var in model.x.values():
@@ -215,7 +210,5 @@ def test_improving_solutions_are_recorded():
 
 
 def test_branches_split_avg_by_route_count_and_keep_makespan_whole():
-    from mdcopt.models.arc_cuts import route_branches
-
     assert [(b.fewest, b.most) for b in route_branches(3, "avg")] == [(1, 1), (2, 2), (3, 3)]
     assert [(b.fewest, b.most) for b in route_branches(3, "makespan")] == [(1, 3)]
