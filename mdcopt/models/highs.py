@@ -36,7 +36,8 @@ class ImprovingSolutions:
     relaxation's optimum is a solution of the relaxation, and its broken cuts are as
     valid as the optimum's. Uses the persistent solver's highspy object, which exists
     after the first solve; if this Pyomo version does not expose it, nothing is
-    recorded and the loops see only each solve's final solution.
+    recorded and the loops see only each solve's final solution. A recorded solution
+    cannot make a result wrong: the cuts of any route or loop are valid.
     """
 
     def __init__(self, opt: Any, variables: list[Any]):
@@ -55,6 +56,7 @@ class ImprovingSolutions:
         return self._cols is not None
 
     def _record(self, event: Any) -> None:
+        # A numpy array from highspy 1.11 on (before, a pointer wrapper that read zeros).
         values = np.asarray(event.data_out.mip_solution, dtype=float)
         if self._cols is not None and values.size > int(self._cols.max(initial=-1)):
             self.solutions.append(values[self._cols].copy())
