@@ -53,7 +53,14 @@ import pyomo.environ as pyo
 
 from mdcopt.instance import REL_TOL, Instance
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
-from mdcopt.models.routes import EPS, ClassData, class_data, route_cost_s, uav_classes
+from mdcopt.models.routes import (
+    EPS,
+    ClassData,
+    class_data,
+    route_cost_s,
+    route_energy_j,
+    uav_classes,
+)
 from mdcopt.result import Objective
 
 DEPOT = 0
@@ -235,18 +242,26 @@ def build_arc_model(instance: Instance, objective: Objective = "avg"
     return model, ArcModelData(classes, datas)
 
 
+def _local_routes(data: ArcModelData, plan: list[list[int]]
+                  ) -> list[tuple[int, list[int]]]:
+    """A plan's non-empty routes (instance task indices per UAV) as (class, local task
+    indices of the class)."""
+    slot = {i: c for c, members in enumerate(data.classes) for i in members}
+    out = []
+    for i, route in enumerate(plan):
+        if route:
+            c = slot[i]
+            local = {int(t): b for b, t in enumerate(data.datas[c].tasks)}
+            out.append((c, [local[j] for j in route]))
+    return out
+
+
 def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int]]) -> None:
     """Give the variables the values of a plan (instance task indices per UAV)."""
     for var in model.x.values():
         var.set_value(0)
-    slot = {i: c for c, members in enumerate(data.classes) for i in members}
-    for i, route in enumerate(routes):
-        if not route:
-            continue
-        c = slot[i]
-        local = {int(t): b for b, t in enumerate(data.datas[c].tasks)}
-        nodes = [DEPOT, *[local[j] + 1 for j in route], DEPOT]
-        for a, b in itertools.pairwise(nodes):
+    for c, local in _local_routes(data, routes):
+        for a, b in itertools.pairwise([DEPOT, *[b + 1 for b in local], DEPOT]):
             model.x[c, a, b].set_value(1)
     if hasattr(model, "z"):
         model.z.set_value(plan_cost_s(data, "makespan", routes))
@@ -254,13 +269,7 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
 
 def plan_cost_s(data: ArcModelData, objective: Objective, plan: list[list[int]]) -> float:
     """The model's objective for a plan (instance task indices per UAV), s."""
-    slot = {i: c for c, members in enumerate(data.classes) for i in members}
-    times = []
-    for i, route in enumerate(plan):
-        if route:
-            cd = data.datas[slot[i]]
-            local = {int(t): b for b, t in enumerate(cd.tasks)}
-            times.append(route_cost_s(cd, [local[j] for j in route]))
+    times = [route_cost_s(data.datas[c], local) for c, local in _local_routes(data, plan)]
     if objective == "makespan":
         return max(times, default=0.0)
     return sum(times) / len(plan) if plan else 0.0
@@ -370,11 +379,9 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
             model.deadline_16d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
             added += 1
             break
-    if cd.powered:
-        steps = [*_route_arcs(nodes), (nodes[-1], DEPOT)]
-        if sum(_leg_j(cd, u, v) for u, v in steps) > battery_cap_j(cd):
-            energy_cut(model, data, c, set(nodes))
-            added += 1
+    if cd.powered and route_energy_j(cd, [b - 1 for b in nodes]) > battery_cap_j(cd):
+        energy_cut(model, data, c, set(nodes))
+        added += 1
     return added
 
 

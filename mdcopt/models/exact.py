@@ -161,9 +161,7 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
     if reason is not None:
         message, tasks = reason
         if not allow_drop:
-            empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
-                             objective=objective, method="exact", runtime_s=clock.elapsed())
-            return with_status(empty, "infeasible", f"infeasible: {message}")
+            return _infeasible(instance, objective, clock, message)
         dropped_upfront = tasks
         stats.notes.append(f"dropped (cannot be served): {message}")
 
@@ -176,12 +174,24 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
         from mdcopt.models.tsp import solve_tsp_instance
 
         return solve_tsp_instance(instance, objective, time_limit_s, solver)
+    if not instance.n:
+        return _finish(instance, objective, [[] for _ in instance.uavs], 0.0, True, clock,
+                       stats, 0.0, allow_drop)
     # (Tasks are dropped upfront only with allow_drop.)
     if model == "arcs" or (model == "auto" and not allow_drop and _large_classes(instance)):
         if allow_drop:
             raise ValueError("model 'arcs' serves every task; drop tasks with 'routes'")
         return _solve_arcs(instance, objective, clock, stats)
     return _solve_routes(instance, objective, clock, solver, allow_drop, dropped_upfront, stats)
+
+
+def _infeasible(instance: Instance, objective: Objective, clock: _Clock, message: str,
+                stats: ExactStats | None = None) -> Result:
+    """The empty plan with status infeasible and the reason."""
+    empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
+                     objective=objective, method="exact", runtime_s=clock.elapsed())
+    result = with_status(empty, "infeasible", f"infeasible: {message}")
+    return result if stats is None else replace(result, extra=stats.to_dict())
 
 
 def _large_classes(instance: Instance) -> bool:
@@ -198,8 +208,6 @@ def _incumbent(instance: Instance, objective: Objective, clock: _Clock, drop: bo
     """OR-Tools' plan for a small share of the time, if the evaluator finds it feasible."""
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_routes
 
-    if not instance.n:
-        return None
     routes = ortools_routes(instance, objective, incumbent_budget_s(instance.n, clock.limit_s),
                             allow_drop=drop, initial=heuristic_start(instance))
     if routes is None:
@@ -218,20 +226,14 @@ def _solve_arcs(instance: Instance, objective: Objective, clock: _Clock,
     from mdcopt.models.arc_cuts import solve_arc_cuts
 
     stats.model = "arcs"
-    if not instance.n:
-        return _finish(instance, objective, [[] for _ in instance.uavs], 0.0, True, clock,
-                       stats, 0.0, False)
     incumbent = _incumbent(instance, objective, clock, False, stats)
     stats.warm_start = incumbent is not None
     outcome = solve_arc_cuts(instance, objective, max(0.0, clock.left()), incumbent)
     stats.cg_iterations = outcome.rounds
     stats.notes.append(f"arc model: {outcome.rounds} integer solves, {outcome.cuts} cuts")
     if outcome.infeasible and incumbent is None:
-        empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
-                         objective=objective, method="exact", runtime_s=clock.elapsed())
-        return replace(with_status(empty, "infeasible", "infeasible: no plan serves every "
-                                   "task within the limits (proven by the arc model)"),
-                       extra=stats.to_dict())
+        return _infeasible(instance, objective, clock, "no plan serves every task within the "
+                           "limits (proven by the arc model)", stats)
     lower = trivial_bound_s(instance, objective, list(range(instance.n)))
     if outcome.bound_s is not None:
         lower = max(lower, outcome.bound_s)
@@ -261,11 +263,6 @@ def _solve_routes(instance: Instance, objective: Objective, clock: _Clock, solve
     servable = [j for j in range(n) if j not in set(dropped_upfront)]
     incumbent = _incumbent(instance, objective, clock, drop, stats)
     incumbent_obj = math.inf
-    if n == 0:
-        plan = Plan.from_indices(instance, [[] for _ in range(m)])
-        return evaluate(instance, plan, objective=objective, method="exact", bound_s=0.0,
-                        proven_optimal=True, runtime_s=clock.elapsed())
-
     classes = uav_classes(instance)
     datas = [class_data(instance, c) for c in classes]
     tables = [SubsetTable(d) if 0 < d.size <= SUBSET_DP_MAX_TASKS else None for d in datas]

@@ -121,6 +121,14 @@ def route_cost_s(data: ClassData, local: list[int]) -> float:
     return float(t + data.back_s[local[-1]])
 
 
+def route_energy_j(data: ClassData, local: list[int]) -> float:
+    """Energy of a route given by local task indices (flight and hovers), J."""
+    e = data.out_j[local[0]]
+    for a, b in itertools.pairwise(local):
+        e += data.leg_j[a, b]
+    return float(e + data.back_j[local[-1]])
+
+
 class LabelLimit(Exception):  # noqa: N818 - a limit, not an error
     """The labeling created more labels than it was allowed to."""
 
@@ -428,17 +436,15 @@ def route_usable(data: ClassData, local: list[int]) -> bool:
     if len(set(local)) != len(local) or not data.out_ok[local[0]]:
         return False
     t = data.out_s[local[0]] + data.tran_s[local[0]]
-    e = data.out_j[local[0]]
     if t > data.latest_finish_s[local[0]] + EPS:
         return False
     for a, b in itertools.pairwise(local):
         if not data.leg_ok[a, b]:
             return False
         t += data.leg_s[a, b] + data.tran_s[b]
-        e += data.leg_j[a, b]
         if t > data.latest_finish_s[b] + EPS:
             return False
-    return not data.powered or e + data.back_j[local[-1]] <= data.battery_j + EPS
+    return not data.powered or route_energy_j(data, local) <= data.battery_j + EPS
 
 
 class NgRelaxation:

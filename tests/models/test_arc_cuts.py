@@ -24,6 +24,7 @@ from mdcopt.models.arc_cuts import (
     violated_sets,
 )
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
+from mdcopt.models.routes import route_energy_j
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -147,9 +148,8 @@ def _fly(model, data, c, routes):
 
 
 def _route_j(cd, route):
-    """Energy of a route (class nodes 1..k), J."""
-    e = cd.out_j[route[0] - 1] + cd.back_j[route[-1] - 1]
-    return e + sum(cd.leg_j[a - 1, b - 1] for a, b in itertools.pairwise(route))
+    """Energy of a route of class nodes 1..k, J."""
+    return route_energy_j(cd, [b - 1 for b in route])
 
 
 @settings(max_examples=60, deadline=None)
