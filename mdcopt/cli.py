@@ -42,7 +42,7 @@ def _number_or(keywords: tuple[str, ...]):
 
 def _add_objective(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default="avg",
-                   help="avg: mean completion time over all UAVs (eq. 16); makespan: max")
+                   help="avg: mean completion time over all UAVs (eq. 15); makespan: max")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -1,13 +1,20 @@
-"""Errors that mdcopt reports to its users.
+"""Errors that mdcopt reports to its users: one family, :class:`MdcoptError`.
 
 Every problem with user input is an :class:`InputError` that knows the file and
 the field it concerns, so that the CLI can print one line and exit with status 2.
+An option that a solve cannot honour (an unknown model or solver, a solver that a
+formulation cannot use) is an :class:`OptionError`, also input. A solver that fails
+while running is a :class:`SolverError`.
 """
 
 from __future__ import annotations
 
 
-class InputError(ValueError):
+class MdcoptError(Exception):
+    """Base class of every error mdcopt raises on purpose."""
+
+
+class InputError(MdcoptError, ValueError):
     """Bad user input: a malformed file, a missing or invalid field.
 
     Parameters
@@ -29,7 +36,7 @@ class InputError(ValueError):
 
     def with_source(self, source: str) -> InputError:
         """Return a copy that names ``source`` as the file."""
-        return InputError(self.message, self.field, source)
+        return type(self)(self.message, self.field, source)
 
     def __str__(self) -> str:
         parts = []
@@ -41,5 +48,10 @@ class InputError(ValueError):
         return ": ".join(parts)
 
 
-class SolverError(RuntimeError):
-    """A solver could not run (missing backend, unsupported option)."""
+class OptionError(InputError):
+    """An option a solve cannot honour; ``field`` names the option (``"solver"``,
+    ``"model"``, ``"time_limit_s"``; the CLI names its own flag)."""
+
+
+class SolverError(MdcoptError, RuntimeError):
+    """A solver could not run (missing backend, a failed executable)."""

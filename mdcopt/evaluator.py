@@ -2,8 +2,8 @@
 
 A route is depot -> tasks in order -> depot. Along it the evaluator computes, for
 each UAV, arrival and finish times, flight distance, energy and completion time,
-and checks every constraint of eq. (16): coverage (16a), link (16b; legs into a
-task only), energy (16c), deadline (16d), and that no task is served twice. Every
+and checks every constraint of eq. (15): coverage (15a), link (15b; legs into a
+task only), energy (15c), deadline (15d), and that no task is served twice. Every
 number any solver reports comes from here.
 """
 
@@ -15,15 +15,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mdcopt.errors import SolverError
-from mdcopt.instance import Instance, within
+from mdcopt.instance import Instance
 from mdcopt.plan import Plan
 from mdcopt.result import OBJECTIVES, Objective, Result, Status, Violation
-
-OPTIMALITY_RTOL = 1e-9
-"""A bound proves optimality when it is within this relative distance of the objective."""
-
-BOUND_SLACK_RTOL = 1e-6
-"""A solver's bound above the evaluated objective by more than this is a bug, not noise."""
+from mdcopt.tolerances import BOUND_SLACK_RTOL, proves, within
 
 
 @dataclass(frozen=True)
@@ -95,7 +90,7 @@ def evaluate(
     instance, plan
         The problem and the routes to score (see :class:`mdcopt.plan.Plan`).
     objective
-        ``"avg"``: mean completion time over all m UAVs (eq. 16); ``"makespan"``: max.
+        ``"avg"``: mean completion time over all m UAVs (eq. 15); ``"makespan"``: max.
     method
         The name recorded in the result.
     allow_drop
@@ -159,7 +154,7 @@ def evaluate(
             )
         bound_s = min(bound_s, value)
         gap = (value - bound_s) / value if value > 0 else 0.0
-        if proven_optimal and value - bound_s <= OPTIMALITY_RTOL * scale:
+        if proven_optimal and proves(bound_s, value):
             status = "optimal"
     return Result(
         instance=instance.name,
@@ -188,3 +183,12 @@ def with_status(result: Result, status: Status, message: str = "") -> Result:
     """A copy of ``result`` with another status, for outcomes the evaluator cannot see
     (``infeasible``, ``no_solution``, ``error``)."""
     return replace(result, status=status, message=message or result.message)
+
+
+def no_plan_result(instance: Instance, *, objective: Objective, method: str, status: Status,
+                   message: str, allow_drop: bool = False, runtime_s: float = 0.0) -> Result:
+    """The result of a solve that has no plan to show (``infeasible``, ``no_solution``,
+    ``error``): the empty plan, scored, with that status and message."""
+    empty = evaluate(instance, Plan.empty(instance), objective=objective, method=method,
+                     allow_drop=allow_drop, runtime_s=runtime_s)
+    return with_status(empty, status, message)

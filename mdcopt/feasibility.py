@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from mdcopt.instance import Instance, within
+from mdcopt.instance import Instance
+from mdcopt.tolerances import within
 
 
 @dataclass(frozen=True)
@@ -75,3 +76,37 @@ def plan_cap_s(instance: Instance) -> float:
 def drop_cost_s(instance: Instance) -> float:
     """A cost per unserved task above anything a plan's objective could save, s."""
     return 2.0 * plan_cap_s(instance) + 1.0
+
+
+def infeasibility_reason(instance: Instance) -> tuple[str, list[int]] | None:
+    """A cheap proof that some tasks cannot be served, with those tasks, or None."""
+    bad: dict[str, list[int]] = {}
+    for tasks in task_blocks(instance.n):
+        c = alone_checks(instance, tasks=tasks)
+        for k, j in enumerate(tasks.tolist()):
+            if not c.covered[:, k].any():
+                bad.setdefault("covered by no UAV", []).append(j)
+            elif not (c.covered & c.on_time)[:, k].any():
+                bad.setdefault("deadline missed by every covering UAV even flying straight "
+                               "there", []).append(j)
+            elif not c.servable[:, k].any():
+                bad.setdefault("battery too small for the round trip of every covering UAV",
+                               []).append(j)
+    if not bad:
+        return None
+    parts = [f"{', '.join(instance.tasks[j].id for j in js[:5])}{' ...' if len(js) > 5 else ''}"
+             f": {why}" for why, js in bad.items()]
+    return "; ".join(parts), sorted(j for js in bad.values() for j in js)
+
+
+def trivial_bound_s(instance: Instance, objective: str, tasks: list[int]) -> float:
+    """A bound every plan serving ``tasks`` meets: someone must fly to the hardest one."""
+    if not tasks:
+        return 0.0
+    ii = np.arange(instance.m)[:, None]
+    jj = np.asarray(tasks)[None, :]
+    trip = (2 * instance.depot_distance_m(ii, jj) / instance.speed_mps[:, None]
+            + instance.transmission_s[jj])
+    trip = np.where(instance.covers(ii, jj), trip, np.inf)
+    hardest = float(trip.min(axis=0).max())
+    return hardest if objective == "makespan" else hardest / instance.m

@@ -37,8 +37,9 @@ import numpy as np
 from mdcopt.errors import InputError
 from mdcopt.evaluator import evaluate, score_route
 from mdcopt.feasibility import alone_checks, task_blocks
-from mdcopt.instance import Channel, ConstantEnergy, EnergyModel, Instance, Task, Uav, within
+from mdcopt.instance import Channel, ConstantEnergy, EnergyModel, Instance, Task, Uav
 from mdcopt.plan import Plan
+from mdcopt.tolerances import within
 
 TAKEOFFS = ("center", "corners", "edge")
 DISTRIBUTIONS = ("random", "uniform", "clustered")

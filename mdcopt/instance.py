@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from mdcopt import physics
 from mdcopt.errors import InputError
+from mdcopt.tolerances import within
 
 DEFAULT_ALTITUDE_M = 20.0
 DEFAULT_SPEED_MPS = 25.0
@@ -225,7 +226,7 @@ EnergyModel = ConstantEnergy | RotaryWingEnergy
 
 @dataclass(frozen=True)
 class Instance:
-    """One task-allocation problem of the paper (eq. 16).
+    """One task-allocation problem of the paper (eq. 15).
 
     ``coverage_radius_m``, ``comm_radius_m`` and ``sinr_threshold_db`` of ``None``
     mean no such limit. Derived per-UAV and per-task arrays are computed once and
@@ -375,7 +376,7 @@ class Instance:
         """Longest allowed leg into ``task`` for ``uav`` (broadcast), m.
 
         The minimum of ``comm_radius_m`` and the horizontal distance at which the
-        task's SINR falls to ``sinr_threshold_db`` (contract "link", eq. 3-5, 16b).
+        task's SINR falls to ``sinr_threshold_db`` (contract "link", eq. 3-5, 15b).
         """
         slant = self._sinr_radius_slant_m[task]
         if self.channel.gain_form == "friis":
@@ -386,14 +387,7 @@ class Instance:
         return np.minimum(radius, comm)
 
     def covers(self, uav: NDArray[np.intp] | int, task: NDArray[np.intp] | int):
-        """Whether ``uav`` may serve ``task`` under coverage (eq. 1, 16a), broadcast."""
+        """Whether ``uav`` may serve ``task`` under coverage (eq. 1, 15a), broadcast."""
         return within(self.depot_distance_m(uav, task), self.coverage_m[uav])
 
 
-REL_TOL = 1e-9
-"""Relative tolerance of every constraint check: a value within it of its limit passes."""
-
-
-def within(value: float | NDArray[np.float64], limit: float | NDArray[np.float64]):
-    """``value <= limit`` up to :data:`REL_TOL` (relative, and absolute near zero)."""
-    return value <= limit + REL_TOL * np.maximum(1.0, np.abs(limit))

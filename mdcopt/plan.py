@@ -46,6 +46,11 @@ class Plan:
             }
         )
 
+    @classmethod
+    def empty(cls, instance: Instance) -> Plan:
+        """The plan in which no UAV flies."""
+        return cls({u.id: () for u in instance.uavs})
+
     def to_dict(self) -> dict[str, dict[str, list[str]]]:
         """The plan document ``{"routes": {uav: [task, ...]}}``."""
         return {"routes": {u: list(ts) for u, ts in self.routes.items()}}

@@ -66,7 +66,7 @@ def solve(instance: Instance, method: str = "sc-mdc-ta", objective: Objective = 
     method
         A name in :data:`METHODS`.
     objective
-        ``"avg"`` (eq. 16) or ``"makespan"``.
+        ``"avg"`` (eq. 15) or ``"makespan"``.
     **options
         The method's own options (e.g. ``time_limit_s`` for exact methods).
 

@@ -21,11 +21,10 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from mdcopt.evaluator import evaluate, with_status
+from mdcopt.evaluator import no_plan_result
 from mdcopt.experiments.families import CELLS, GAP_CURVE, Cell, cell_seed
 from mdcopt.experiments.results import ResultsWriter, key_of, read_rows
 from mdcopt.generator import generate
-from mdcopt.plan import Plan
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import Result
 
@@ -123,9 +122,8 @@ def run_job(job: Job) -> list[dict[str, Any]]:
         try:
             results.append(solve(instance, method, "avg", **options))
         except Exception as exc:  # one failing run must not end a sweep of thousands
-            empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
-                             method=method)
-            results.append(with_status(empty, "error", f"{type(exc).__name__}: {exc}"))
+            results.append(no_plan_result(instance, objective="avg", method=method,
+                                          status="error", message=f"{type(exc).__name__}: {exc}"))
     bounds = [r.bound_s for r in results if r.bound_s is not None]
     if job.known_bound_s is not None:
         bounds.append(job.known_bound_s)

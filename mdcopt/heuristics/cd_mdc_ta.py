@@ -3,7 +3,7 @@
 Each idle UAV takes its closest unexecuted task, by the distance from where it is
 now. UAVs idle at the same instant choose in the order of their index (ties between
 equally close tasks go to the lower task index). The paper applies no quality
-estimation to it, so it respects none of eq. (16)'s constraints by design: it serves
+estimation to it, so it respects none of eq. (15)'s constraints by design: it serves
 every task, and the evaluator reports each coverage, link, deadline and energy
 constraint it breaks.
 """

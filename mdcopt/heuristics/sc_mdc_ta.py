@@ -43,8 +43,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mdcopt.heuristics.simulation import Fleet, TaskPool, run_heuristic
-from mdcopt.instance import Instance, within
+from mdcopt.instance import Instance
 from mdcopt.result import Objective, Result
+from mdcopt.tolerances import within
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The teaching model: a compact 3-index arc-flow MILP of the paper's problem (16).
+"""The teaching model: a compact 3-index arc-flow MILP of the paper's problem (15).
 
 Read it next to ``paper/formulation.md``. For each UAV k (depot node ``0``) and task
 nodes j = 1..n:
@@ -8,18 +8,18 @@ nodes j = 1..n:
 
 Constraints carry the paper's labels:
 
-* ``every_task_once_16ef[j]``: each task served by exactly one UAV (16e-f);
-* ``coverage_16a[k, j]``: only tasks within k's coverage radius (16a);
-* ``link_16b[k, a, b]``: no leg into a task longer than its link radius (16b);
-* ``energy_16c[k]``: fly power x flight time + hover power x hover time <= battery (16c);
-* ``deadline_16d[k, j]``: finish time <= deadline (16d);
+* ``every_task_once_15ef[j]``: each task served by exactly one UAV (15e-f);
+* ``coverage_15a[k, j]``: only tasks within k's coverage radius (15a);
+* ``link_15b[k, a, b]``: no leg into a task longer than its link radius (15b);
+* ``energy_15c[k]``: fly power x flight time + hover power x hover time <= battery (15c);
+* ``deadline_15d[k, j]``: finish time <= deadline (15d);
 * ``flow_out``, ``flow_in``, ``depot_out``, ``depot_in``: each route is a path from the
   depot through the tasks it serves and back;
 * ``time_first``, ``time_chain``: finish times along the route (Miller-Tucker-Zemlin
   style with big-M); they also exclude subtours.
 
 Objective ``avg``: (1/m) sum_k [sum of k's leg times + sum of k's transmission times]
-(eq. 16); ``makespan``: z >= each UAV's completion time. The model is fine for a
+(eq. 15); ``makespan``: z >= each UAV's completion time. The model is fine for a
 handful of tasks and teaches the problem; :mod:`mdcopt.models.exact` is the one that
 scales.
 """
@@ -28,17 +28,17 @@ from __future__ import annotations
 
 import itertools
 import math
-import time
-from dataclasses import replace
 
 import numpy as np
 import pyomo.environ as pyo
 
-from mdcopt.evaluator import evaluate, with_status
 from mdcopt.feasibility import drop_cost_s, route_time_cap_s
-from mdcopt.instance import Instance, within
-from mdcopt.plan import Plan
-from mdcopt.result import Objective, Result
+from mdcopt.instance import Instance
+from mdcopt.models.budget import TimeUp
+from mdcopt.models.context import Outcome, SolveContext
+from mdcopt.models.mip import run_mip
+from mdcopt.result import Objective
+from mdcopt.tolerances import within
 
 DEPOT = 0
 
@@ -53,13 +53,13 @@ def _leg_m(model: pyo.ConcreteModel, k: int, a: int, b: int) -> float:
 
 # ----- rules ------------------------------------------------------------------------------
 def every_task_once_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
-    """(16e-f): every task is served by exactly one UAV (at most one with drops)."""
+    """(15e-f): every task is served by exactly one UAV (at most one with drops)."""
     served = sum(model.y[k, j] for k in model.K)
     return served <= 1 if model.allow_drop else served == 1
 
 
 def coverage_rule(model: pyo.ConcreteModel, k: int, j: int) -> pyo.Expression:
-    """(16a): d0_kj <= r_th, else y[k, j] = 0."""
+    """(15a): d0_kj <= r_th, else y[k, j] = 0."""
     inst = model.instance
     if inst.covers(k - 1, j - 1):
         return pyo.Constraint.Skip
@@ -67,7 +67,7 @@ def coverage_rule(model: pyo.ConcreteModel, k: int, j: int) -> pyo.Expression:
 
 
 def link_rule(model: pyo.ConcreteModel, k: int, a: int, b: int) -> pyo.Expression:
-    """(16b): a leg into task b no longer than b's link radius; the return is exempt."""
+    """(15b): a leg into task b no longer than b's link radius; the return is exempt."""
     if b == DEPOT:
         return pyo.Constraint.Skip
     radius = float(model.instance.link_radius_m(k - 1, b - 1))
@@ -114,7 +114,7 @@ def time_chain_rule(model: pyo.ConcreteModel, k: int, a: int, b: int) -> pyo.Exp
 
 
 def deadline_rule(model: pyo.ConcreteModel, k: int, j: int) -> pyo.Expression:
-    """(16d): finish time <= deadline, s."""
+    """(15d): finish time <= deadline, s."""
     deadline = model.instance.deadline_s[j - 1]
     if not math.isfinite(deadline):
         return pyo.Constraint.Skip
@@ -130,7 +130,7 @@ def route_time_expr(model: pyo.ConcreteModel, k: int) -> pyo.Expression:
 
 
 def energy_rule(model: pyo.ConcreteModel, k: int) -> pyo.Expression:
-    """(16c): fly power x flight time + hover power x hover time <= battery, J."""
+    """(15c): fly power x flight time + hover power x hover time <= battery, J."""
     inst = model.instance
     battery = inst.battery_j[k - 1]
     if not math.isfinite(battery):
@@ -142,7 +142,7 @@ def energy_rule(model: pyo.ConcreteModel, k: int) -> pyo.Expression:
 
 
 def avg_objective_rule(model: pyo.ConcreteModel) -> pyo.Expression:
-    """(16): mean completion time over all m UAVs, s."""
+    """(15): mean completion time over all m UAVs, s."""
     served = sum(model.y[k, j] for k in model.K for j in model.J)
     penalty = model.drop_cost * (len(model.J) - served) if model.allow_drop else 0.0
     return sum(model.completion_s[k] for k in model.K) / len(model.K) + penalty
@@ -162,14 +162,14 @@ def makespan_objective_rule(model: pyo.ConcreteModel) -> pyo.Expression:
 
 def build_compact_model(instance: Instance, objective: Objective = "avg",
                         allow_drop: bool = False) -> pyo.ConcreteModel:
-    """Build the compact arc-flow MILP of problem (16) as a Pyomo ``ConcreteModel``.
+    """Build the compact arc-flow MILP of problem (15) as a Pyomo ``ConcreteModel``.
 
     Parameters
     ----------
     instance
         The problem.
     objective
-        ``"avg"`` (eq. 16) or ``"makespan"``.
+        ``"avg"`` (eq. 15) or ``"makespan"``.
     allow_drop
         Tasks may stay unserved, each at a cost above any plan's objective (so the
         model serves as many as it can first).
@@ -201,12 +201,12 @@ def build_compact_model(instance: Instance, objective: Objective = "avg",
     model.t = pyo.Var(model.K, model.J, domain=pyo.NonNegativeReals,
                       doc="finish time of task j on UAV k's route, s")
 
-    model.every_task_once_16ef = pyo.Constraint(model.J, rule=every_task_once_rule,
-                                                doc="each task served once (16e-f)")
-    model.coverage_16a = pyo.Constraint(model.K, model.J, rule=coverage_rule,
-                                        doc="d0_kj <= coverage radius (16a), m")
-    model.link_16b = pyo.Constraint(model.A, rule=link_rule,
-                                    doc="leg into a task <= its link radius (16b), m")
+    model.every_task_once_15ef = pyo.Constraint(model.J, rule=every_task_once_rule,
+                                                doc="each task served once (15e-f)")
+    model.coverage_15a = pyo.Constraint(model.K, model.J, rule=coverage_rule,
+                                        doc="d0_kj <= coverage radius (15a), m")
+    model.link_15b = pyo.Constraint(model.A, rule=link_rule,
+                                    doc="leg into a task <= its link radius (15b), m")
     model.flow_out = pyo.Constraint(model.K, model.J, rule=flow_out_rule, doc="leave once")
     model.flow_in = pyo.Constraint(model.K, model.J, rule=flow_in_rule, doc="enter once")
     model.depot_out = pyo.Constraint(model.K, rule=depot_out_rule, doc="take off at most once")
@@ -215,12 +215,12 @@ def build_compact_model(instance: Instance, objective: Objective = "avg",
                                       doc="finish time of a first task, s")
     model.time_chain = pyo.Constraint(model.A, rule=time_chain_rule,
                                       doc="finish times along the route, s")
-    model.deadline_16d = pyo.Constraint(model.K, model.J, rule=deadline_rule,
-                                        doc="finish time <= deadline (16d), s")
+    model.deadline_15d = pyo.Constraint(model.K, model.J, rule=deadline_rule,
+                                        doc="finish time <= deadline (15d), s")
     model.completion_s = pyo.Expression(model.K, rule=route_time_expr,
                                         doc="completion time of UAV k, s")
-    model.energy_16c = pyo.Constraint(model.K, rule=energy_rule,
-                                      doc="route energy <= battery (16c), J")
+    model.energy_15c = pyo.Constraint(model.K, rule=energy_rule,
+                                      doc="route energy <= battery (15c), J")
     if objective == "makespan":
         model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
         model.makespan_def = pyo.Constraint(model.K, rule=makespan_rule, doc="z >= t_k, s")
@@ -228,7 +228,7 @@ def build_compact_model(instance: Instance, objective: Objective = "avg",
                                         doc="makespan, s")
     else:
         model.objective = pyo.Objective(rule=avg_objective_rule, sense=pyo.minimize,
-                                        doc="mean completion time over all UAVs (16), s")
+                                        doc="mean completion time over all UAVs (15), s")
     return model
 
 
@@ -273,34 +273,21 @@ def read_plan(model: pyo.ConcreteModel) -> list[list[int]]:
     return routes
 
 
-def solve_compact(instance: Instance, objective: Objective = "avg", time_limit_s: float = 60.0,
-                  solver: str = "appsi_highs", allow_drop: bool = False) -> Result:
-    """Build, warm-start from OR-Tools, and solve the compact model; score with the
-    evaluator. ``optimal`` only when the solver proves it."""
-    from mdcopt.models.exact import _run_pyomo
-    from mdcopt.models.routing import incumbent_budget_s, ortools_routes
-
-    start = time.perf_counter()
-    model = build_compact_model(instance, objective, allow_drop)
-    initial = ortools_routes(instance, objective, incumbent_budget_s(instance.n, time_limit_s),
-                             allow_drop)
-    if initial is not None:
-        set_plan(model, initial)
-    left = time_limit_s - (time.perf_counter() - start)
-    bound, optimal = _run_pyomo(model, solver, left, warm=initial is not None)
-    runtime = time.perf_counter() - start
-    extra = {"exact": {"model": "compact", "warm_start": initial is not None}}
-    if all(v.value is None for v in model.x.values()):
-        empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
-                         objective=objective, method="exact", allow_drop=allow_drop,
-                         runtime_s=runtime)
-        return replace(with_status(empty, "no_solution", "no plan in the time limit"),
-                       extra=extra)
-    routes = read_plan(model)
-    plan = Plan.from_indices(instance, routes)
-    scored = evaluate(instance, plan, objective=objective, allow_drop=allow_drop)
-    if allow_drop and bound is not None:
-        bound = bound - pyo.value(model.drop_cost) * len(scored.unserved) if optimal else None
-    result = evaluate(instance, plan, objective=objective, method="exact", allow_drop=allow_drop,
-                      bound_s=bound, proven_optimal=optimal, runtime_s=runtime)
-    return replace(result, extra=extra)
+def solve_compact(ctx: SolveContext) -> Outcome:
+    """Build the compact model, warm-start it from the context's best plan, solve it
+    with the context's solver; plans and bounds go to ``ctx``."""
+    model = build_compact_model(ctx.instance, ctx.objective, ctx.allow_drop)
+    if ctx.routes is not None:
+        set_plan(model, ctx.routes)
+    try:
+        status = run_mip(model, ctx.solver, ctx.budget, warm=ctx.routes is not None)
+    except TimeUp:
+        return Outcome()
+    if status.found:
+        ctx.offer(read_plan(model), "compact model")
+    if status.infeasible:
+        return Outcome(closed=True, infeasible="the compact model has no solution (proven by "
+                       f"{ctx.solver})")
+    if not ctx.allow_drop:
+        ctx.raise_bound(status.bound, "compact model")
+    return Outcome(closed=status.optimal)

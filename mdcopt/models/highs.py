@@ -10,10 +10,15 @@ from typing import Any
 
 import numpy as np
 
+from mdcopt.models.budget import TimeBudget
+
 HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
                        "primal_feasibility_tolerance": 1e-9}
 """HiGHS's defaults stop at an absolute gap of 1e-6 and let a continuous makespan
 undercut the real one by its 1e-6 feasibility tolerance; optimality claims need less."""
+
+
+INTERRUPT_CALLBACKS = ("cbMipInterrupt", "cbSimplexInterrupt", "cbIpmInterrupt")
 
 
 def exact_highs() -> Any:
@@ -26,6 +31,35 @@ def exact_highs() -> Any:
     opt.config.load_solution = False
     opt.highs_options = dict(HIGHS_EXACT_OPTIONS)
     return opt
+
+
+def stop_on_interrupt(highs: Any, budget: TimeBudget) -> None:
+    """Make a highspy object stop its MIP, simplex or IPM when ``budget`` is
+    interrupted (Ctrl-C): HiGHS polls these callbacks, so it stops within a fraction
+    of a second, with its best solution and bound so far."""
+    def poll(event: Any) -> None:
+        if budget.interrupted:
+            event.data_in.user_interrupt = True
+
+    for name in INTERRUPT_CALLBACKS:
+        callback = getattr(highs, name, None)
+        if callback is not None:
+            callback.subscribe(poll)
+
+
+def solve_appsi(opt: Any, model: Any, budget: TimeBudget) -> Any:
+    """Solve ``model`` with the persistent appsi HiGHS ``opt`` within what is left of
+    ``budget`` (never a zero or negative limit: :class:`TimeUp` instead); the first
+    solve of an instance hooks up the interrupt callbacks."""
+    opt.config.time_limit = budget.call_limit_s()
+    highs = getattr(opt, "_solver_model", None)
+    if highs is None or getattr(opt, "_mdcopt_watched", None) is not highs:
+        opt.set_instance(model)
+        highs = getattr(opt, "_solver_model", None)
+        if highs is not None:
+            stop_on_interrupt(highs, budget)
+        opt._mdcopt_watched = highs
+    return opt.solve(model)
 
 
 class ImprovingSolutions:

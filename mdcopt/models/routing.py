@@ -28,11 +28,13 @@ import time
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from mdcopt.evaluator import evaluate, with_status
+from mdcopt.evaluator import evaluate, no_plan_result
 from mdcopt.feasibility import plan_cap_s
-from mdcopt.instance import Instance, within
+from mdcopt.instance import Instance
+from mdcopt.models.budget import TimeBudget, unlimited
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
+from mdcopt.tolerances import within
 
 TIME_SCALE = 1000.0  # integer units per second
 ENERGY_SCALE = 10.0  # integer units per joule
@@ -68,8 +70,11 @@ def heuristic_start(instance: Instance) -> list[list[int]] | None:
 
 def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
                    allow_drop: bool = False, initial: list[list[int]] | None = None,
-                   ) -> list[list[int]] | None:
-    """Routes (task indices per UAV) found by OR-Tools, or ``None`` if it found none."""
+                   budget: TimeBudget | None = None) -> list[list[int]] | None:
+    """Routes (task indices per UAV) found by OR-Tools, or ``None`` if it found none.
+
+    With ``budget``, the search gets at most what is left of it (instead of
+    ``time_limit_s``) and stops when the budget is interrupted (Ctrl-C)."""
     n, m = instance.n, instance.m
     if n == 0:
         return [[] for _ in range(m)]
@@ -139,13 +144,18 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     params.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
+    if budget is not None:
+        time_limit_s = budget.left_s()
     params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
-    if initial is not None:
-        routing.CloseModelWithParameters(params)
-        assignment = routing.ReadAssignmentFromRoutes(initial, True)
-        solution = routing.SolveFromAssignmentWithParameters(assignment, params)
-    else:
-        solution = routing.SolveWithParameters(params)
+    # The transit callbacks are Python: a Ctrl-C runs the budget's handler within
+    # milliseconds, and CancelSearch ends the search with its best solution.
+    with (budget or unlimited()).on_interrupt(routing.CancelSearch):
+        if initial is not None:
+            routing.CloseModelWithParameters(params)
+            assignment = routing.ReadAssignmentFromRoutes(initial, True)
+            solution = routing.SolveFromAssignmentWithParameters(assignment, params)
+        else:
+            solution = routing.SolveWithParameters(params)
     if solution is None:
         return None
     routes: list[list[int]] = []
@@ -169,9 +179,8 @@ def solve_ortools(instance: Instance, objective: Objective = "avg", time_limit_s
                             initial=heuristic_start(instance))
     runtime = time.perf_counter() - start
     if routes is None:
-        empty = evaluate(instance, Plan.from_indices(instance, [[] for _ in instance.uavs]),
-                         objective=objective, method="ortools", allow_drop=allow_drop,
-                         runtime_s=runtime)
-        return with_status(empty, "no_solution", "OR-Tools found no plan in the time limit")
+        return no_plan_result(instance, objective=objective, method="ortools",
+                              status="no_solution", allow_drop=allow_drop, runtime_s=runtime,
+                              message="OR-Tools found no plan in the time limit")
     return evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
                     method="ortools", allow_drop=allow_drop, runtime_s=runtime)

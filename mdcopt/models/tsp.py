@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import itertools
 import math
-import time
 
 import numpy as np
 import pyomo.environ as pyo
 
-from mdcopt.evaluator import evaluate, with_status
+from mdcopt.feasibility import longest_leg_m
 from mdcopt.instance import Instance
-from mdcopt.plan import Plan
-from mdcopt.result import Objective, Result
+from mdcopt.models.budget import TimeBudget, TimeUp
+from mdcopt.models.context import Outcome, SolveContext
+from mdcopt.models.highs import exact_highs, solve_appsi
 
 
 def _degree_rule(model: pyo.ConcreteModel, v: int) -> pyo.Expression:
@@ -91,8 +91,8 @@ def _tour(model: pyo.ConcreteModel) -> list[int]:
         prev, cur = cur, nxt
 
 
-def solve_tsp(xy: np.ndarray, time_limit_s: float = 60.0) -> tuple[list[int] | None, float, bool]:
-    """Shortest tour through ``xy`` from node 0.
+def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, float, bool]:
+    """Shortest tour through ``xy`` from node 0, within ``budget``.
 
     Returns
     -------
@@ -107,18 +107,14 @@ def solve_tsp(xy: np.ndarray, time_limit_s: float = 60.0) -> tuple[list[int] | N
         return tour, float(np.hypot(*np.diff(pts, axis=0).T).sum()), True
     from pyomo.contrib.appsi.base import TerminationCondition
 
-    from mdcopt.models.highs import exact_highs
-
-    start = time.perf_counter()
     model = build_tsp_model(xy)
     opt = exact_highs()
     bound = 0.0
     while True:
-        left = time_limit_s - (time.perf_counter() - start)
-        if left <= 0:
+        try:
+            res = solve_appsi(opt, model, budget)
+        except TimeUp:
             return None, bound, False
-        opt.config.time_limit = left
-        res = opt.solve(model)
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             bound = max(bound, float(res.best_objective_bound))
         if res.termination_condition != TerminationCondition.optimal:
@@ -134,33 +130,31 @@ def solve_tsp(xy: np.ndarray, time_limit_s: float = 60.0) -> tuple[list[int] | N
                 <= len(comp) - 1)
 
 
-def solve_tsp_instance(instance: Instance, objective: Objective, time_limit_s: float,
-                       solver: str = "appsi_highs") -> Result:
-    """Solve a one-UAV instance without deadlines or link limits as a TSP."""
-    start = time.perf_counter()
+def is_plain_tsp(instance: Instance) -> bool:
+    """One UAV, every task covered, no deadlines and no link limit that binds."""
+    tasks = np.arange(instance.n)
+    if instance.m != 1 or not np.isinf(instance.deadline_s).all() \
+            or not instance.covers(0, tasks).all():
+        return False
+    link = instance.link_radius_m(0, tasks)
+    return bool((np.asarray(link) >= longest_leg_m(instance)).all())
+
+
+def solve_tsp_model(ctx: SolveContext) -> Outcome:
+    """Solve a one-UAV instance without deadlines or link limits as a TSP. The tour
+    that minimises distance also minimises energy (hover energy is fixed), so a
+    battery the optimal tour exceeds proves the instance infeasible."""
+    instance = ctx.instance
     xy = np.vstack([instance.depot_xy[0], instance.task_xy])
-    tour, bound_m, optimal = solve_tsp(xy, time_limit_s)
-    runtime = time.perf_counter() - start
-    hover_s = float(instance.transmission_s.sum())
-    bound_s = bound_m / instance.speed_mps[0] + hover_s  # m = 1: avg = makespan
-    extra = {"exact": {"model": "tsp-dfj", "bound_m": bound_m}}
+    tour, bound_m, optimal = solve_tsp(xy, ctx.budget)
+    ctx.stats["bound_m"] = bound_m
+    ctx.raise_bound(bound_m / instance.speed_mps[0] + float(instance.transmission_s.sum()),
+                    "TSP")  # m = 1: avg = makespan
     if tour is None:
-        from mdcopt.models.routing import ortools_routes
-
-        routes = ortools_routes(instance, objective, max(1.0, time_limit_s * 0.1))
-        if routes is None:
-            empty = evaluate(instance, Plan.from_indices(instance, [[]]), objective=objective,
-                             method="exact", runtime_s=runtime)
-            return with_status(empty, "no_solution", "time limit before any tour")
-        result = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
-                          method="exact", bound_s=bound_s, runtime_s=time.perf_counter() - start)
-    else:
-        plan = Plan.from_indices(instance, [[v - 1 for v in tour]])
-        result = evaluate(instance, plan, objective=objective, method="exact", bound_s=bound_s,
-                          proven_optimal=optimal, runtime_s=runtime)
-        if optimal and any(v.constraint == "energy" for v in result.violations):
-            result = with_status(result, "infeasible",
-                                 "infeasible: the shortest tour needs more energy than the battery")
-    from dataclasses import replace
-
-    return replace(result, extra=extra)
+        return Outcome()
+    kept = ctx.offer([[v - 1 for v in tour]], "TSP")
+    if optimal and not kept and ctx.routes is None:
+        # The optimal tour is not a plan: only the battery can be what it breaks.
+        return Outcome(closed=True, infeasible="the shortest tour needs more energy than "
+                       "the battery")
+    return Outcome(closed=optimal)

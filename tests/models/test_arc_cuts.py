@@ -12,19 +12,17 @@ from hypothesis import strategies as st
 
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
-from mdcopt.models.arc_cuts import (
-    build_arc_model,
+from mdcopt.models.arcs.cuts import (
     energy_cut,
-    read_solution,
-    route_branches,
     route_cuts,
-    set_plan,
-    solve_arc_cuts,
     violated_class_sets,
     violated_sets,
 )
+from mdcopt.models.arcs.driver import route_branches, solve_arcs
+from mdcopt.models.arcs.model import build_arc_model, read_solution, set_plan
+from mdcopt.models.classes import route_energy_j
+from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
-from mdcopt.models.routes import route_energy_j
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -126,14 +124,16 @@ def test_no_tasks_is_optimal_at_zero():
 
 def test_time_limit_gives_no_optimal_claim():
     instance = generate(0, ScenarioConfig(tasks=50, takeoff="center"))
-    outcome = solve_arc_cuts(instance, "avg", 1.0)
-    assert not outcome.optimal and outcome.routes is None
+    ctx = SolveContext.create(instance, "avg", 1.0)
+    outcome = solve_arcs(ctx)
+    assert not outcome.closed and outcome.infeasible is None
+    assert ctx.budget.elapsed_s() < 1.0 + 0.1 + 2.0
 
 
 def test_arc_model_components_are_named_after_the_paper():
     model, _ = build_arc_model(tiny(0), "avg")
-    for name in ("every_task_once_16ef", "deadline_16d_cuts", "energy_16c_cuts",
-                 "energy_16c_fleet", "subtour_cuts", "flow", "fleet_size"):
+    for name in ("every_task_once_15ef", "deadline_15d_cuts", "energy_15c_cuts",
+                 "energy_15c_fleet", "subtour_cuts", "flow", "fleet_size"):
         assert getattr(model, name).doc
 
 
@@ -172,7 +172,7 @@ def test_energy_cut_holds_for_routes_within_the_battery(seed):
     _fly(model, data, 0, routes)
     nodes = {b for b in range(1, cd.size + 1) if rng.random() < 0.5} or {1}
     energy_cut(model, data, 0, nodes)
-    cut = model.energy_16c_cuts[len(model.energy_16c_cuts)]
+    cut = model.energy_15c_cuts[len(model.energy_15c_cuts)]
     assert pyo.value(cut.body) <= 1e-6 * cd.battery_j
 
 
@@ -184,7 +184,7 @@ def test_energy_cut_cuts_off_a_route_over_the_battery():
     assert _route_j(cd, route) > cd.battery_j
     _fly(model, data, 0, [route])
     assert route_cuts(model, data, 0, route) >= 1
-    cut = model.energy_16c_cuts[len(model.energy_16c_cuts)]
+    cut = model.energy_15c_cuts[len(model.energy_15c_cuts)]
     assert pyo.value(cut.body) > 0
 
 

@@ -14,7 +14,8 @@ from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.heuristics.cd_mdc_ta import solve_cd_mdc_ta
 from mdcopt.heuristics.sc_mdc_ta import solve_sc_mdc_ta
 from mdcopt.instance import Instance, Task, Uav
-from mdcopt.models.exact import infeasibility_reason, solve_exact
+from mdcopt.feasibility import infeasibility_reason
+from mdcopt.models.exact import solve_exact
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -148,7 +149,7 @@ def test_single_uav_tsp_matches_tsplib_optimum():
     result = solve_exact(inst, "avg", time_limit_s=60)
     assert result.status == "optimal"
     assert result.objective_s == pytest.approx(428.871756, abs=1e-6)
-    assert result.extra["exact"]["model"] == "tsp-dfj"
+    assert result.extra["exact"]["model"] == "tsp"
 
 
 def test_highs_receives_the_warm_start(tmp_path):
@@ -172,7 +173,7 @@ def test_highs_receives_the_warm_start(tmp_path):
 
 def test_compact_model_components_are_named_after_the_paper():
     model = __import__("mdcopt.models.compact", fromlist=["x"]).build_compact_model(tiny(0))
-    for name in ("coverage_16a", "link_16b", "energy_16c", "deadline_16d",
-                 "every_task_once_16ef"):
+    for name in ("coverage_15a", "link_15b", "energy_15c", "deadline_15d",
+                 "every_task_once_15ef"):
         component = getattr(model, name)
         assert component.doc

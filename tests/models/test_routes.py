@@ -4,14 +4,10 @@ import numpy as np
 import pytest
 
 from mdcopt.generator import ScenarioConfig, generate
-from mdcopt.models.routes import (
-    NgRelaxation,
-    SubsetTable,
-    class_data,
-    label_routes,
-    route_usable,
-    uav_classes,
-)
+from mdcopt.models.classes import class_data, route_usable, uav_classes
+from mdcopt.models.routes.labeling import Labeling, PricingQuery
+from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.subset_table import SubsetTable
 
 
 def _class(seed: int, tasks: int, **kw):
@@ -57,8 +53,8 @@ def test_ng_pruned_enumeration_finds_every_set_within_the_threshold():
     rc = table.reduced_costs(pi, mu, w)
     threshold = float(np.sort(rc[np.isfinite(rc)])[40])  # the 41 cheapest sets
     expected = {s for s in np.flatnonzero(rc <= threshold).tolist()}
-    found = label_routes(data, 0, pi, mu, weight=w, threshold=threshold, enumerate_all=True,
-                         ng=ng, bounds=ng.completion_bounds(pi, mu, w))
+    found = Labeling(data, 0, PricingQuery(pi, mu, w, threshold=threshold),
+                     same_set_only=True, ng=ng, ng_bounds=ng.completion_bounds(pi, mu, w)).run()
     assert {r.mask for _, r in found} == expected
     assert all(route_usable(data, [int(np.flatnonzero(data.tasks == t)[0]) for t in r.tasks])
                for _, r in found)

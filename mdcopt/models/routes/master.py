@@ -5,19 +5,23 @@ UAVs with m_s members, or one UAV for the makespan objective):
 
     avg:       min (1/m) sum_r c_r x_r
     makespan:  min z,   z >= sum_{r in R_s} c_r x_r     for every slot s (one UAV each)
-    s.t.       sum_{r covers j} x_r = 1                 for every task j (eq. 16e-f)
+    s.t.       sum_{r covers j} x_r = 1                 for every task j (eq. 15e-f)
                sum_{r in R_s} x_r <= m_s                for every slot s
                x_r in {0, 1}
 
-Coverage (16a), link (16b), energy (16c) and deadlines (16d) hold inside every route
+Coverage (15a), link (15b), energy (15c) and deadlines (15d) hold inside every route
 (the labeling of :mod:`mdcopt.models.routes` builds only feasible ones), so they need no
 rows here. Two implementations of the same model:
 
 * :class:`MasterLP`, its LP relaxation in highspy, re-solved after each batch of new
   columns (column generation). Rebuilding a Pyomo model for each of hundreds of LP
   solves was measured to cost more than the LPs themselves.
-* :func:`build_route_master_model`, the integer model in Pyomo, for the final solve and
-  for readers.
+* :func:`build_route_master_model`, the integer model in Pyomo, for readers and for
+  other Pyomo solvers (``--solver``).
+
+:func:`solve_master` solves the integer model: with HiGHS straight in highspy, built
+from arrays (a Pyomo model over some 58,000 enumerated routes took longer to build and
+load than its solve: the time limit did not hold), else through Pyomo.
 """
 
 from __future__ import annotations
@@ -30,7 +34,10 @@ import pyomo.environ as pyo
 from numpy.typing import NDArray
 from pyomo.common.tee import capture_output
 
-from mdcopt.models.routes import Route
+from mdcopt.models.budget import TimeBudget
+from mdcopt.models.highs import HIGHS_EXACT_OPTIONS, stop_on_interrupt
+from mdcopt.models.mip import HIGHS, MipStatus, run_mip
+from mdcopt.models.routes.labeling import Route
 from mdcopt.result import Objective
 
 
@@ -46,11 +53,10 @@ class MasterLP:
     """LP relaxation of the route master in highspy, with artificial columns."""
 
     def __init__(self, n: int, slots: list[Slot], m: int, objective: Objective,
-                 artificial_cost: float):
+                 artificial_cost: float, budget: TimeBudget):
         self.n, self.slots, self.m, self.objective = n, slots, m, objective
-        with capture_output(capture_fd=True):  # highspy prints a banner when constructed
-            self.h = highspy.Highs()
-        self.h.setOptionValue("output_flag", False)
+        self.budget = budget
+        self.h = quiet_highs(budget)
         self.h.setOptionValue("primal_feasibility_tolerance", 1e-9)
         self.h.setOptionValue("dual_feasibility_tolerance", 1e-9)
         inf = highspy.kHighsInf
@@ -97,8 +103,16 @@ class MasterLP:
 
     def solve(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64],
                              NDArray[np.float64]]:
-        """Solve; returns (objective, task duals, slot duals, makespan weights)."""
+        """Solve; returns (objective, task duals, slot duals, makespan weights).
+
+        Raises
+        ------
+        TimeUp
+            If the budget ran out before or during the solve.
+        """
+        self.h.setOptionValue("time_limit", self.budget.call_limit_s())
         self.h.run()
+        self.budget.check()
         if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             raise RuntimeError(f"master LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
         sol = self.h.getSolution()
@@ -113,6 +127,15 @@ class MasterLP:
         """How much of the task rows the artificial columns still cover."""
         values = np.asarray(self.h.getSolution().col_value)
         return float(values[self._offset:self._first_route_col].sum())
+
+
+def quiet_highs(budget: TimeBudget) -> highspy.Highs:
+    """A highspy object without output that stops when ``budget`` is interrupted."""
+    with capture_output(capture_fd=True):  # highspy prints a banner when constructed
+        h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    stop_on_interrupt(h, budget)
+    return h
 
 
 def _cover_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
@@ -181,8 +204,8 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
     model.dropped = pyo.Var(model.J, domain=pyo.Binary, doc="task j is left unserved")
     if drop_cost is None:
         model.dropped.fix(0)
-    model.every_task_once_16ef = pyo.Constraint(model.J, rule=_cover_rule,
-                                                doc="each task served exactly once (16e-f)")
+    model.every_task_once_15ef = pyo.Constraint(model.J, rule=_cover_rule,
+                                                doc="each task served exactly once (15e-f)")
     model.fleet = pyo.Constraint(model.S, rule=_fleet_rule,
                                  doc="at most one route per UAV of the slot")
     if objective == "makespan":
@@ -193,5 +216,120 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
                                         doc="makespan, s")
     else:
         model.objective = pyo.Objective(rule=_avg_objective, sense=pyo.minimize,
-                                        doc="mean completion time over all m UAVs (16), s")
+                                        doc="mean completion time over all m UAVs (15), s")
     return model
+
+
+@dataclass(frozen=True)
+class MasterSolution:
+    """An integer master's end: its best columns (indices), and how it ended."""
+
+    chosen: list[int] | None
+    status: MipStatus
+
+
+def solve_master(n: int, m: int, slots: list[Slot], columns: list[tuple[int, Route]],
+                 objective: Objective, drop_cost: float | None, warm: list[int] | None,
+                 solver: str, budget: TimeBudget) -> MasterSolution:
+    """Solve the integer route master within ``budget``, warm-started from the
+    columns ``warm``; with ``drop_cost``, a task may stay unserved at that cost."""
+    if solver == HIGHS:
+        return _solve_master_highs(n, m, slots, columns, objective, drop_cost, warm, budget)
+    model = build_route_master_model(n, m, slots, columns, objective, drop_cost)
+    if warm is not None:
+        _warm_pyomo(model, columns, set(warm), objective)
+    status = run_mip(model, solver, budget, warm is not None)
+    chosen = ([r for r in model.R if (model.x[r].value or 0.0) > 0.5] if status.found
+              else None)
+    return MasterSolution(chosen, status)
+
+
+def _warm_pyomo(model: pyo.ConcreteModel, columns: list[tuple[int, Route]], warm: set[int],
+                objective: Objective) -> None:
+    served: set[int] = set()
+    for r, (_, route) in enumerate(columns):
+        model.x[r].set_value(1 if r in warm else 0)
+        if r in warm:
+            served.update(route.tasks)
+    for j in model.J:
+        if not model.dropped[j].fixed:
+            model.dropped[j].set_value(0 if j in served else 1)
+    if objective == "makespan":
+        model.z.set_value(max((columns[r][1].cost_s for r in warm), default=0.0))
+
+
+def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[int, Route]],
+                        objective: Objective, drop_cost: float | None, warm: list[int] | None,
+                        budget: TimeBudget) -> MasterSolution:
+    """The same model as :func:`build_route_master_model`, built from arrays."""
+    inf = highspy.kHighsInf
+    k = len(slots)
+    h = quiet_highs(budget)
+    for option, setting in HIGHS_EXACT_OPTIONS.items():
+        h.setOptionValue(option, setting)
+    h.setOptionValue("mip_rel_gap", 0.0)
+    makespan = objective == "makespan"
+    # Rows: tasks (= 1), slots' fleets (<= size), makespan rows (cost - z <= 0).
+    lower = np.concatenate([np.ones(n), np.full(k, -inf), np.full(k if makespan else 0, -inf)])
+    upper = np.concatenate([np.ones(n), [float(len(s.uavs)) for s in slots],
+                            np.zeros(k if makespan else 0)])
+    h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
+              np.array([], dtype=np.int32), np.array([]))
+    starts: list[int] = [0]
+    index: list[int] = []
+    value: list[float] = []
+    cost: list[float] = []
+    for s, route in columns:
+        rows = [*route.tasks, n + s] + ([n + k + s] if makespan else [])
+        vals = [1.0] * (len(route.tasks) + 1) + ([route.cost_s] if makespan else [])
+        index.extend(rows)
+        value.extend(vals)
+        starts.append(len(index))
+        cost.append(0.0 if makespan else route.cost_s / m)
+    r_count = len(columns)
+    h.addCols(r_count, np.array(cost), np.zeros(r_count), np.ones(r_count), len(index),
+              np.array(starts[:-1], dtype=np.int32), np.array(index, dtype=np.int32),
+              np.array(value))
+    if drop_cost is not None:  # one drop column per task
+        h.addCols(n, np.full(n, drop_cost), np.zeros(n), np.ones(n), n,
+                  np.arange(n, dtype=np.int32), np.arange(n, dtype=np.int32), np.ones(n))
+    if makespan:
+        h.addCols(1, np.ones(1), np.zeros(1), np.full(1, inf), k, np.zeros(1, dtype=np.int32),
+                  np.arange(n + k, n + 2 * k, dtype=np.int32), -np.ones(k))
+    binaries = np.arange(r_count + (n if drop_cost is not None else 0), dtype=np.int32)
+    h.changeColsIntegrality(binaries.size, binaries,
+                            np.full(binaries.size, highspy.HighsVarType.kInteger))
+    if warm is not None:
+        _warm_highs(h, n, k, columns, warm, drop_cost is not None, makespan)
+    h.setOptionValue("time_limit", budget.call_limit_s())
+    h.run()
+    model_status = h.getModelStatus()
+    info = h.getInfo()
+    found = info.primal_solution_status == 2  # feasible
+    bound = float(info.mip_dual_bound)
+    chosen = None
+    if found:
+        x = np.asarray(h.getSolution().col_value)[:r_count]
+        chosen = [int(r) for r in np.flatnonzero(x > 0.5)]
+    status = MipStatus(found, model_status == highspy.HighsModelStatus.kOptimal,
+                       model_status == highspy.HighsModelStatus.kInfeasible,
+                       bound if np.isfinite(bound) else None)
+    return MasterSolution(chosen, status)
+
+
+def _warm_highs(h: highspy.Highs, n: int, k: int, columns: list[tuple[int, Route]],
+                warm: list[int], drop: bool, makespan: bool) -> None:
+    values = np.zeros(len(columns) + (n if drop else 0) + (1 if makespan else 0))
+    served: set[int] = set()
+    for r in warm:
+        values[r] = 1.0
+        served.update(columns[r][1].tasks)
+    if drop:
+        for j in range(n):
+            values[len(columns) + j] = 0.0 if j in served else 1.0
+    if makespan:
+        values[-1] = max((columns[r][1].cost_s for r in warm), default=0.0)
+    solution = highspy.HighsSolution()
+    solution.col_value = values.tolist()
+    solution.value_valid = True
+    h.setSolution(solution)

@@ -1,0 +1,227 @@
+"""The arc model's cuts and their separation (``paper/exact.md``, section 4, says why
+each is valid).
+
+* ``subtour_cuts``: DFJ in cut form (every task set is entered) and per class (a class
+  enters a set at least as often as any task of it), separated exactly on LP
+  solutions by max-flow (:func:`violated_sets`, :func:`violated_class_sets`), and a
+  DFJ cut for each loop of an integer solution (:func:`subtour_cut`);
+* ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline;
+* ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyomo.environ as pyo
+
+from mdcopt.models.arcs.model import DEPOT, ArcModelData, leg_s, read_solution
+from mdcopt.models.classes import ClassData, route_energy_j
+from mdcopt.tolerances import FRACTIONAL_TOL, MAXFLOW_TOL
+
+
+def solution_cuts(model: pyo.ConcreteModel, data: ArcModelData,
+                  routes: list[list[list[int]]], loops: list[list[list[int]]],
+                  seen: set[tuple[int, ...]]) -> int:
+    """Add the cuts an integer solution breaks (a DFJ cut per loop, :func:`route_cuts`
+    per route), skipping routes and loops in ``seen``; returns how many were added."""
+    added = 0
+    for c, class_loops in enumerate(loops):
+        for loop in class_loops:
+            key = (-1, c, *sorted(loop))
+            if key not in seen:
+                seen.add(key)
+                subtour_cut(model, data, c, loop)
+                added += 1
+    for c, class_routes in enumerate(routes):
+        for route in class_routes:
+            key = (c, *route)
+            if key not in seen:
+                seen.add(key)
+                added += route_cuts(model, data, c, route)
+    return added
+
+
+Solution = tuple[list[list[list[int]]], list[list[list[int]]]]
+"""Per class, its routes and its loops (node lists), as :func:`read_solution` gives them."""
+
+
+def recorded_solution(model: pyo.ConcreteModel, data: ArcModelData,
+                      arcs: list[tuple[int, int, int]], values: np.ndarray) -> Solution | None:
+    """A solution recorded during a solve, read like :func:`read_solution`; None if it
+    is not a set of routes and loops (every task entered once and left)."""
+    on = {arc: 1.0 for arc, value in zip(arcs, values.tolist(), strict=True) if value > 0.5}
+    into: dict[int, int] = {}
+    for arc in on:
+        task = model.task_of[arc[0], arc[2]] if arc[2] != DEPOT else None
+        if task is not None:
+            into[task] = into.get(task, 0) + 1
+    if len(into) != len(model.J) or any(v != 1 for v in into.values()):
+        return None
+    try:
+        return read_solution(model, data, on)
+    except (KeyError, IndexError):
+        return None
+
+
+def _route_arcs(nodes: list[int]) -> list[tuple[int, int]]:
+    return list(zip([DEPOT, *nodes[:-1]], nodes, strict=True))
+
+
+def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
+    """Add the cuts a route of class c breaks; returns how many were added.
+
+    * deadline (15d): the route's prefix P up to the first missed deadline is
+      infeasible; the tournament cut allows at most |P| - 1 of P's first leg and the
+      legs that go forward between its tasks (together they can only form P itself);
+    * battery (15c): if the route needs more than the battery, the energy cut
+      (:func:`energy_cut`) of its task set.
+    """
+    cd = data.datas[c]
+    added = 0
+    t = 0.0
+    for q, (a, b) in enumerate(_route_arcs(nodes)):
+        t += leg_s(cd, a, b)
+        if t > cd.finish_cap_s[b - 1]:
+            path = nodes[:q + 1]
+            # Forward legs among the tasks, and the first leg only out of the depot (a
+            # class of several UAVs may leave the depot towards several of them).
+            legs = [(c, DEPOT, path[0])] + [(c, u, v) for i, u in enumerate(path)
+                                            for v in path[i + 1:] if (c, u, v) in model.A]
+            model.deadline_15d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
+            added += 1
+            break
+    if cd.powered and route_energy_j(cd, [b - 1 for b in nodes]) > cd.battery_cap_j:
+        energy_cut(model, data, c, set(nodes))
+        added += 1
+    return added
+
+
+def _reach_j(data: ClassData, node: int) -> float:
+    """Least energy spent before leaving ``node`` (with its hover): 0 at the depot."""
+    return 0.0 if node == DEPOT else float(data.out_j[node - 1])
+
+
+def _home_j(data: ClassData, node: int) -> float:
+    """Least energy still needed after arriving at ``node``: 0 at the depot."""
+    return 0.0 if node == DEPOT else float(data.back_j[node - 1])
+
+
+def energy_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: set[int]) -> None:
+    """The energy cut (15c) of class c for a task node set S, valid for every S::
+
+        sum over legs touching S of e * x + sum over legs S -> task w of home(w) * x
+            <= sum over legs u -> S of (B - reach(u)) * x
+
+    with reach(u) = depot -> u energy with u's hover (0 for the depot) and home(w) =
+    w -> depot energy (0 for the depot). A route that enters S once, from u, and leaves
+    it once, to w, has spent at least reach(u) before u and needs home(w) after w, by
+    the triangle inequality; so the left side is at most its energy <= B. A route that
+    enters S k times gets k B - sum reach on the right, and between leaving to w and
+    re-entering from u it flies w -> u at least, where home(w) + reach(u) <= B + e(w,u)
+    holds because both tasks can be served alone (each depot leg is at most half a
+    battery).
+    """
+    cd = data.datas[c]
+    cap = cd.battery_cap_j
+    terms = []
+    for arc in model.arcs_of[c]:
+        _, a, b = arc
+        if a in nodes:
+            coef = model.leg_j[arc] + (0.0 if b in nodes else _home_j(cd, b))
+        elif b in nodes:
+            coef = model.leg_j[arc] - cap + _reach_j(cd, a)
+        else:
+            continue
+        terms.append(coef * model.x[arc])
+    model.energy_15c_cuts.add(sum(terms) <= 0)
+
+
+def cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:
+    """DFJ cut in cut form: at least one leg enters the task set from outside."""
+    legs = [arc for j in tasks for arc in model.into_task[j]
+            if arc[1] == DEPOT or int(model.task_of[arc[0], arc[1]]) not in tasks]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs) >= 1)
+
+
+SCALE = 1_000_000
+"""Leg values become integer capacities (scipy's max-flow takes integers) at this scale."""
+
+
+def _short_cut(graph: object, t: int, need: float) -> set[int] | None:
+    """The nodes on t's side of a minimum cut between node 0 and t, if the max-flow
+    falls short of ``need`` by more than :data:`MAXFLOW_TOL`."""
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    flow = maximum_flow(graph, 0, t, method="dinic")
+    if flow.flow_value >= (need - MAXFLOW_TOL) * SCALE:
+        return None
+    residual = graph - flow.flow
+    residual.data = np.where(residual.data > 0, residual.data, 0)
+    residual.eliminate_zeros()
+    reach = breadth_first_order(residual, 0, directed=True, return_predecessors=False)
+    return set(range(1, graph.shape[0])) - set(reach.tolist())  # type: ignore[attr-defined]
+
+
+def _graph(cap: np.ndarray) -> object:
+    from scipy.sparse import csr_matrix
+
+    return csr_matrix(np.floor(cap * SCALE).astype(np.int64))
+
+
+def violated_sets(model: pyo.ConcreteModel, n: int, tol: float = FRACTIONAL_TOL) -> list[set[int]]:
+    """Task sets S that the (fractional) solution enters less than once, by a max-flow
+    from the depots to each task (exact separation of the DFJ cuts)."""
+    cap = np.zeros((n + 1, n + 1))
+    for arc, var in model.x.items():
+        value = var.value or 0.0
+        if value <= tol or arc[2] == DEPOT:
+            continue
+        u = 0 if arc[1] == DEPOT else int(model.task_of[arc[0], arc[1]]) + 1
+        cap[u, int(model.task_of[arc[0], arc[2]]) + 1] += value
+    graph = _graph(cap)
+    found: list[set[int]] = []
+    covered: set[int] = set()
+    for t in range(1, n + 1):
+        side = None if t - 1 in covered else _short_cut(graph, t, 1.0)
+        if side:
+            found.append({v - 1 for v in side})
+            covered |= found[-1]
+    return found
+
+
+def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData, tol: float = FRACTIONAL_TOL
+                        ) -> list[tuple[int, set[int], int]]:
+    """(class c, node set S, node t in S) where c's legs enter S less than they enter t
+    (a generalised DFJ cut, exact separation by max-flow from c's depot)."""
+    found: list[tuple[int, set[int], int]] = []
+    for c, cd in enumerate(data.datas):
+        cap = np.zeros((cd.size + 1, cd.size + 1))
+        for arc in model.arcs_of[c]:
+            value = model.x[arc].value or 0.0
+            if value > tol and arc[2] != DEPOT:
+                cap[arc[1], arc[2]] += value
+        inflow = cap.sum(axis=0)
+        graph = _graph(cap)
+        covered: set[int] = set()
+        for t in np.argsort(-inflow).tolist():
+            if t == DEPOT or inflow[t] <= 10 * tol or t in covered:
+                continue
+            side = _short_cut(graph, t, float(inflow[t]))
+            if side:
+                found.append((c, side, t))
+                covered |= side
+    return found
+
+
+def class_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], t: int) -> None:
+    legs_in = [arc for b in nodes for arc in model.into[c, b] if arc[1] not in nodes]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs_in)
+                           >= sum(model.x[arc] for arc in model.into[c, t]))
+
+
+def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list[int]) -> None:
+    """DFJ cut for the tasks of a loop, over the legs of every class."""
+    tasks = sorted(int(data.datas[c].tasks[b - 1]) for b in loop)
+    legs = [arc for i, ja in enumerate(tasks) for jb in tasks[i + 1:]
+            for arc in model.between.get((ja, jb), [])]
+    model.subtour_cuts.add(sum(model.x[arc] for arc in legs) <= len(tasks) - 1)

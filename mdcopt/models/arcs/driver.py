@@ -1,0 +1,261 @@
+"""The arc model's solve: a root LP, then re-solves in branches on the number of routes.
+
+HiGHS has no lazy-constraint callback, so the cuts go in between re-solves of one
+persistent model (as in :mod:`mdcopt.models.tsp`), for each solve's final solution and
+for the improving solutions HiGHS reported on the way
+(:class:`mdcopt.models.highs.ImprovingSolutions`).
+
+1. **Root.** The LP over every number of routes with every violated connectivity cut
+   (separated exactly by max-flow): a bound for all branches, so the reported bound is
+   never the trivial one once the root is solved.
+2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
+   branch for ``makespan`` (:func:`route_branches`). Each round takes the open branch
+   with the lowest bound, solves its LP with the connectivity cuts, then its integer
+   model, and adds the cuts its integer solutions break. A branch closes when its bound
+   reaches the best plan, when it has no solution, or when its optimum breaks no cut
+   (then that optimum is a plan). Every model solved is a relaxation of its branch, so
+   the bound is max(root bound, least bound over the branches).
+
+A solve that ends with a status the loop does not expect (neither optimal, infeasible
+nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
+fails three times is given up, and then nothing is claimed for it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import pyomo.environ as pyo
+from pyomo.contrib.appsi.base import TerminationCondition
+
+from mdcopt.models.arcs.cuts import (
+    class_cut,
+    cut_into,
+    recorded_solution,
+    solution_cuts,
+    violated_class_sets,
+    violated_sets,
+)
+from mdcopt.models.arcs.model import (
+    DEPOT,
+    ArcModelData,
+    build_arc_model,
+    plan_cost_s,
+    plan_of,
+    read_solution,
+    set_plan,
+)
+from mdcopt.models.budget import TimeUp
+from mdcopt.models.context import Outcome, SolveContext
+from mdcopt.models.highs import ImprovingSolutions, exact_highs, solve_appsi
+from mdcopt.result import Objective
+from mdcopt.tolerances import proves
+
+LP_CUT_ROUNDS = 200
+"""Separation rounds of one LP before its integer solve."""
+
+FAILURES_TO_GIVE_UP = 3
+
+
+@dataclass
+class Branch:
+    """The solutions that fly ``fewest`` to ``most`` routes, and what is known of them."""
+
+    fewest: int
+    most: int
+    bound_s: float = -math.inf
+    closed: bool = False
+    failures: int = 0
+
+    @property
+    def given_up(self) -> bool:
+        """Whether the loop stopped trying this branch (nothing proven for it)."""
+        return self.failures >= FAILURES_TO_GIVE_UP
+
+
+def route_branches(m: int, objective: Objective) -> list[Branch]:
+    """One branch per number of routes for ``avg``, whose relaxation favours too few,
+    overlong routes; one for every count for ``makespan``, where fewer routes only
+    lengthen the longest. Measured (n = 50, the seven paper cells, 120 s): by count,
+    makespan proved the corners hover-none cell (one branch: 3.8 %) but left the centre
+    and edge cells at 41 % and 27 % (one branch: 14 % and 10 %)."""
+    if objective == "avg":
+        return [Branch(r, r) for r in range(1, m + 1)]
+    return [Branch(1, m)]
+
+
+class ArcLoop:
+    """The state of one arc-model solve (see the module docstring)."""
+
+    def __init__(self, ctx: SolveContext):
+        self.ctx = ctx
+        self.model, self.data = build_arc_model(ctx.instance, ctx.objective)
+        _add_route_count(self.model, self.data, ctx.instance.m)
+        self.opt = exact_highs()
+        self.arcs = list(self.model.A)
+        self.found: ImprovingSolutions | None = None
+        self.branches = route_branches(ctx.instance.m, ctx.objective)
+        self.root_bound = -math.inf
+        self.rounds = self.cuts = 0
+
+    # ----- bounds -----------------------------------------------------------------------
+    def bound_s(self) -> float:
+        """max(root bound, least branch bound); inf when every branch is closed empty."""
+        return max(self.root_bound, min(b.bound_s for b in self.branches))
+
+    def _report_bound(self, source: str) -> None:
+        bound = self.bound_s()
+        if math.isfinite(bound):
+            self.ctx.raise_bound(bound, source)
+
+    def _reached(self, branch: Branch) -> bool:
+        return self.ctx.routes is not None and proves(branch.bound_s, self.ctx.value_s)
+
+    # ----- LPs --------------------------------------------------------------------------
+    def _relax(self, relaxed: bool) -> None:
+        domain = pyo.UnitInterval if relaxed else pyo.Binary
+        for var in self.model.x.values():
+            var.domain = domain
+
+    def lp_with_cuts(self, fewest: int, most: int) -> float | None:
+        """Solve the LP of route counts ``fewest..most`` with every violated
+        connectivity cut; returns its bound (inf: infeasible; None: stopped early)."""
+        self.model.routes_min.set_value(fewest)
+        self.model.routes_max.set_value(most)
+        self._relax(True)
+        self.opt.config.warmstart = False
+        value = None
+        for _ in range(LP_CUT_ROUNDS):
+            res = solve_appsi(self.opt, self.model, self.ctx.budget)
+            if res.termination_condition == TerminationCondition.infeasible:
+                return math.inf
+            if res.termination_condition != TerminationCondition.optimal:
+                self.ctx.budget.check()
+                return value
+            res.solution_loader.load_vars()
+            value = float(res.best_objective_bound)
+            sets = violated_sets(self.model, self.ctx.instance.n)
+            class_sets = violated_class_sets(self.model, self.data)
+            if not sets and not class_sets:
+                break
+            for tasks in sets:
+                cut_into(self.model, tasks)
+            for c, nodes, t in class_sets:
+                class_cut(self.model, c, nodes, t)
+            self.cuts += len(sets) + len(class_sets)
+        return value
+
+    def root(self) -> None:
+        """Step 1: the LP over every number of routes."""
+        value = self.lp_with_cuts(1, self.ctx.instance.m)
+        if value is None:
+            return
+        self.root_bound = value
+        for branch in self.branches:
+            branch.bound_s = max(branch.bound_s, value)
+        self._report_bound("arc root LP")
+
+    # ----- branches ---------------------------------------------------------------------
+    def step(self) -> bool:
+        """One round on the open branch with the lowest bound; False when none is open."""
+        for branch in self.branches:
+            if not branch.closed and self._reached(branch):
+                branch.closed = True
+        open_ = [b for b in self.branches if not b.closed and not b.given_up]
+        if not open_:
+            return False
+        branch = min(open_, key=lambda b: (b.bound_s, b.fewest))
+        value = self.lp_with_cuts(branch.fewest, branch.most)
+        if value is None:
+            branch.failures += 1
+            return True
+        branch.bound_s = max(branch.bound_s, value)
+        if math.isinf(value):
+            branch.closed = True
+        self._report_bound("arc branch LP")
+        if not branch.closed and not self._reached(branch):
+            self._integer(branch)
+        return True
+
+    def _integer(self, branch: Branch) -> None:
+        self._relax(False)
+        incumbent = self.ctx.routes
+        fits = None if incumbent is None else sum(1 for r in incumbent if r)
+        if incumbent is not None and fits is not None and branch.fewest <= fits <= branch.most:
+            set_plan(self.model, self.data, incumbent)
+            self.opt.config.warmstart = True
+        if self.found is None:
+            self.found = ImprovingSolutions(self.opt, [self.model.x[arc] for arc in self.arcs])
+        self.found.take()
+        res = solve_appsi(self.opt, self.model, self.ctx.budget)
+        self.rounds += 1
+        if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
+            branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
+        if res.termination_condition == TerminationCondition.infeasible:
+            branch.bound_s, branch.closed = math.inf, True
+        elif res.termination_condition == TerminationCondition.optimal:
+            self._separate(branch, res)
+        else:
+            self.ctx.budget.check()
+            branch.failures += 1
+        self._report_bound("arc branch MIP")
+
+    def _separate(self, branch: Branch, res: Any) -> None:
+        """Cuts for the final and the recorded solutions; a solution that breaks none
+        is a plan (the final one is then optimal within its branch)."""
+        res.solution_loader.load_vars()
+        routes, loops = read_solution(self.model, self.data)
+        seen: set[tuple[int, ...]] = set()
+        added = solution_cuts(self.model, self.data, routes, loops, seen)
+        if not added:
+            plan = plan_of(self.ctx.instance, self.data, routes)
+            self.ctx.offer(plan, "arc model")
+            optimum = plan_cost_s(self.data, self.ctx.objective, plan)
+            branch.bound_s, branch.closed = max(branch.bound_s, optimum), True
+        assert self.found is not None
+        for values in self.found.take():
+            other = recorded_solution(self.model, self.data, self.arcs, values)
+            if other is None:
+                continue
+            new = solution_cuts(self.model, self.data, *other, seen)
+            if not new and not other[1]:
+                self.ctx.offer(plan_of(self.ctx.instance, self.data, other[0]),
+                               "arc model, improving solution")
+            added += new
+        self.cuts += added
+
+    def outcome(self) -> Outcome:
+        """Closed when every branch is; infeasible when they all closed without a plan."""
+        self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts)
+        if not all(b.closed for b in self.branches):
+            return Outcome()
+        if self.ctx.routes is None:
+            return Outcome(closed=True, infeasible="no plan serves every task within the "
+                           "limits (every branch of the arc model closed)")
+        return Outcome(closed=True)
+
+
+def _add_route_count(model: pyo.ConcreteModel, data: ArcModelData, m: int) -> None:
+    flown = sum(model.x[arc] for c in range(len(data.datas)) for arc in model.out_of[c, DEPOT])
+    model.routes_min = pyo.Param(initialize=0, mutable=True, doc="routes in the branch, min")
+    model.routes_max = pyo.Param(initialize=m, mutable=True, doc="routes in the branch, max")
+    model.route_count = pyo.Constraint(
+        expr=pyo.inequality(model.routes_min, flown, model.routes_max),
+        doc="the branch's number of routes")
+
+
+def solve_arcs(ctx: SolveContext) -> Outcome:
+    """The arc model (see the module docstring) within the context's budget; plans
+    and bounds go to ``ctx``, the best plan there is its incumbent."""
+    loop = ArcLoop(ctx)
+    try:
+        loop.root()
+        while loop.step():
+            pass
+    except TimeUp:
+        pass
+    outcome = loop.outcome()
+    ctx.note(f"arc model: {loop.rounds} integer solves, {loop.cuts} cuts")
+    return outcome

@@ -1,0 +1,310 @@
+"""The arc-flow model: variables, the rows it starts with, and plans in its terms.
+
+The exact model for large UAV classes; its cuts are in :mod:`mdcopt.models.arcs.cuts`
+and its solve in :mod:`mdcopt.models.arcs.driver`.
+
+For every UAV class c (interchangeable UAVs, :func:`mdcopt.models.routes.uav_classes`;
+for the makespan objective every UAV is its own class), node 0 is the class's depot and
+nodes 1..k the tasks it can serve (:class:`mdcopt.models.routes.ClassData`). A binary
+``x[c, a, b]`` is 1 if a UAV of class c flies the leg a -> b; legs the link radius
+forbids (15b) and tasks out of coverage (15a) have no variable at all.
+
+* ``every_task_once_15ef[j]``: one leg into every task, over all classes;
+* ``flow[c, a]``: a UAV of c that enters task a leaves it;
+* ``fleet_size[c]``: at most |c| routes leave the depot;
+* ``two_cycles[j, k]``: no a -> b -> a loop between two tasks;
+* ``energy_15c_fleet[c]``: the class's legs use at most one battery per route flown;
+* ``subtour_cuts``, separated exactly by max-flow on each LP before the integer solve,
+  and for each loop of an integer solution: every task set is entered at least once
+  (Dantzig, Fulkerson, Johnson in cut form), and, per class c, c enters a set at least
+  as often as it enters any task of the set (a task c serves is reached from c's
+  depot; this is what makes the LP strong with several depots);
+* ``deadline_15d_cuts``: a route prefix P that misses a deadline is forbidden (a
+  tournament cut: at most |P| - 1 of its first leg and its forward legs);
+* ``energy_15c_cuts``: for a task set S, the legs touching S, with the least energy
+  spent before each task S is entered from and after each task it is left to, use at
+  most one battery per entry (:func:`energy_cut`); added for the task set of each
+  route of a solution that needs more than the battery.
+
+See ``paper/exact.md`` (section 4) for why each cut is valid.
+
+The objective is linear in the legs: a route's completion time is the sum of its leg
+times and transmission times, so ``avg`` = (1/m) sum over legs of (flight time +
+transmission at the head) and ``makespan`` = z >= each UAV's completion time. Unlike
+the teaching model (:mod:`mdcopt.models.compact`), there are no big-M time variables,
+so the LP relaxation is the strong, TSP-like one, and deadlines and battery enter
+only where a solution breaks them.
+
+HiGHS has no lazy-constraint callback, so the cuts are added between re-solves of the
+persistent model (as in :mod:`mdcopt.models.tsp`), for the solve's final solution and
+for the improving solutions it reported on the way
+(:class:`mdcopt.models.highs.ImprovingSolutions`). :func:`solve_arc_cuts` branches on
+the number of routes flown (``route_count``). Every model solved is a relaxation of
+its branch, so its bound is a proven lower bound there; a solution that needs no cut
+is a feasible plan, and then the solve proves it optimal within its branch.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pyomo.environ as pyo
+
+from mdcopt.instance import Instance
+from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
+from mdcopt.result import Objective
+
+DEPOT = 0
+
+
+def arc_classes(instance: Instance, objective: Objective) -> list[list[int]]:
+    """The UAV groups that share arc variables: interchangeable UAVs for ``avg``; one
+    UAV each for ``makespan`` (its completion time needs its own legs)."""
+    if objective == "makespan":
+        return [[i] for i in range(instance.m)]
+    return uav_classes(instance)
+
+
+def leg_s(data: ClassData, a: int, b: int) -> float:
+    """Flight time of the leg a -> b plus the transmission at b (0 at the depot), s."""
+    if a == DEPOT:
+        return float(data.out_s[b - 1] + data.tran_s[b - 1])
+    if b == DEPOT:
+        return float(data.back_s[a - 1])
+    return float(data.leg_s[a - 1, b - 1] + data.tran_s[b - 1])
+
+
+def leg_j(data: ClassData, a: int, b: int) -> float:
+    """Energy of the leg a -> b, with the hover at b (none at the depot), J."""
+    if a == DEPOT:
+        return float(data.out_j[b - 1])
+    if b == DEPOT:
+        return float(data.back_j[a - 1])
+    return float(data.leg_j[a - 1, b - 1])
+
+
+def _arcs(datas: list[ClassData]) -> list[tuple[int, int, int]]:
+    out = []
+    for c, data in enumerate(datas):
+        for b in range(data.size):
+            if data.out_ok[b]:
+                out.append((c, DEPOT, b + 1))
+            out.append((c, b + 1, DEPOT))
+            out.extend((c, a + 1, b + 1) for a in np.flatnonzero(data.leg_ok[:, b]).tolist())
+    return out
+
+
+# ----- rules ------------------------------------------------------------------------------
+def every_task_once_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
+    """(15e-f): one leg into every task, over all classes."""
+    legs = model.into_task[j]
+    if not legs:
+        return pyo.Constraint.Infeasible
+    return sum(model.x[arc] for arc in legs) == 1
+
+
+def flow_rule(model: pyo.ConcreteModel, c: int, a: int) -> pyo.Expression:
+    """A UAV of class c that enters task node a leaves it."""
+    ins, outs = model.into[c, a], model.out_of[c, a]
+    if not ins and not outs:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in ins) == sum(model.x[arc] for arc in outs)
+
+
+def fleet_size_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """At most as many routes leave the depot as the class has UAVs."""
+    outs = model.out_of[c, DEPOT]
+    if not outs:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in outs) <= model.fleet[c]
+
+
+def two_cycles_rule(model: pyo.ConcreteModel, j: int, k: int) -> pyo.Expression:
+    """No a -> b -> a loop between two tasks (the smallest subtours)."""
+    legs = model.between[j, k]
+    if len(legs) < 2:
+        return pyo.Constraint.Skip
+    return sum(model.x[arc] for arc in legs) <= 1
+
+
+def energy_fleet_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """(15c) summed over the class: its legs use at most one battery per route flown."""
+    if not math.isfinite(model.battery_j[c]) or not model.arcs_of[c]:
+        return pyo.Constraint.Skip
+    return (sum(model.leg_j[arc] * model.x[arc] for arc in model.arcs_of[c])
+            <= model.battery_j[c] * sum(model.x[arc] for arc in model.out_of[c, DEPOT]))
+
+
+def avg_objective_rule(model: pyo.ConcreteModel) -> pyo.Expression:
+    """(15): mean completion time over all UAVs, s."""
+    return sum(model.leg_s[arc] * model.x[arc] for arc in model.A) / model.m
+
+
+def makespan_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
+    """z >= completion time of the (single) UAV of class c, s."""
+    return model.z >= sum(model.leg_s[arc] * model.x[arc] for arc in model.arcs_of[c])
+
+
+@dataclass
+class ArcModelData:
+    """What the loop needs next to the Pyomo model: the classes and their data."""
+
+    classes: list[list[int]]
+    datas: list[ClassData]
+
+
+def build_arc_model(instance: Instance, objective: Objective = "avg"
+                    ) -> tuple[pyo.ConcreteModel, ArcModelData]:
+    """The arc-flow model without subtour, deadline and energy cuts (added lazily).
+
+    Parameters
+    ----------
+    instance, objective
+        The problem and ``"avg"`` or ``"makespan"``.
+
+    Returns
+    -------
+    (ConcreteModel, ArcModelData)
+        The model, and its classes with their :class:`ClassData` (task ``j`` of the
+        model is instance task ``j``; node ``b`` of class c is its local task b - 1).
+    """
+    classes = arc_classes(instance, objective)
+    datas = [class_data(instance, c) for c in classes]
+    arcs = _arcs(datas)
+    model = pyo.ConcreteModel(name="arc_cuts")
+    model.C = pyo.RangeSet(0, len(classes) - 1, doc="UAV classes")
+    model.J = pyo.RangeSet(0, instance.n - 1, doc="tasks")
+    model.A = pyo.Set(initialize=arcs, dimen=3, doc="legs (class, from node, to node)")
+    model.m = pyo.Param(initialize=instance.m, doc="number of UAVs")
+    model.fleet = pyo.Param(model.C, initialize={c: len(u) for c, u in enumerate(classes)},
+                            doc="UAVs in the class")
+    model.leg_s = pyo.Param(model.A, initialize={(c, a, b): leg_s(datas[c], a, b)
+                                                 for c, a, b in arcs},
+                            doc="flight time of the leg + transmission at its head, s")
+    into_task: dict[int, list[tuple[int, int, int]]] = {j: [] for j in range(instance.n)}
+    into: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    out_of: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    between: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+    for c, data in enumerate(datas):
+        for a in range(data.size + 1):
+            into[c, a], out_of[c, a] = [], []
+    for arc in arcs:
+        c, a, b = arc
+        into[c, b].append(arc)
+        out_of[c, a].append(arc)
+        if b != DEPOT:
+            into_task[int(datas[c].tasks[b - 1])].append(arc)
+        if a != DEPOT and b != DEPOT:
+            ja, jb = int(datas[c].tasks[a - 1]), int(datas[c].tasks[b - 1])
+            between.setdefault((min(ja, jb), max(ja, jb)), []).append(arc)
+    model.leg_j = pyo.Param(model.A, initialize={(c, a, b): leg_j(datas[c], a, b)
+                                                 for c, a, b in arcs},
+                            doc="energy of the leg + hover at its head, J")
+    model.battery_j = pyo.Param(model.C, initialize={c: float(d.battery_j)
+                                                     for c, d in enumerate(datas)},
+                                within=pyo.Any, doc="battery of the class's UAVs, J")
+    model.into_task, model.into, model.out_of, model.between = into_task, into, out_of, between
+    model.arcs_of = {c: [arc for arc in arcs if arc[0] == c] for c in range(len(classes))}
+    model.task_of = {(c, b + 1): int(t) for c, d in enumerate(datas)
+                     for b, t in enumerate(d.tasks)}
+    model.x = pyo.Var(model.A, domain=pyo.Binary, doc="1 if a UAV of the class flies the leg")
+    model.every_task_once_15ef = pyo.Constraint(model.J, rule=every_task_once_rule,
+                                                doc="one leg into every task")
+    model.flow = pyo.Constraint(list(into), rule=flow_rule, doc="in = out at every task")
+    model.fleet_size = pyo.Constraint(model.C, rule=fleet_size_rule,
+                                      doc="routes from the depot <= UAVs of the class")
+    model.two_cycles = pyo.Constraint(sorted(between), rule=two_cycles_rule,
+                                      doc="no loop between two tasks")
+    model.energy_15c_fleet = pyo.Constraint(model.C, rule=energy_fleet_rule,
+                                            doc="class energy <= battery x routes, J")
+    model.subtour_cuts = pyo.ConstraintList(doc="DFJ subtour elimination, added lazily")
+    model.deadline_15d_cuts = pyo.ConstraintList(
+        doc="route prefixes that miss a deadline (15d), added lazily")
+    model.energy_15c_cuts = pyo.ConstraintList(
+        doc="routes that need more than the battery (15c), added lazily")
+    if objective == "makespan":
+        model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
+        model.makespan_def = pyo.Constraint(model.C, rule=makespan_rule,
+                                            doc="z >= each UAV's completion time, s")
+        model.objective = pyo.Objective(expr=model.z, sense=pyo.minimize, doc="makespan, s")
+    else:
+        model.objective = pyo.Objective(rule=avg_objective_rule, sense=pyo.minimize,
+                                        doc="mean completion time over all UAVs (15), s")
+    return model, ArcModelData(classes, datas)
+
+
+def _local_routes(data: ArcModelData, plan: list[list[int]]
+                  ) -> list[tuple[int, list[int]]]:
+    """A plan's non-empty routes (instance task indices per UAV) as (class, local task
+    indices of the class)."""
+    slot = {i: c for c, members in enumerate(data.classes) for i in members}
+    out = []
+    for i, route in enumerate(plan):
+        if route:
+            c = slot[i]
+            local = {int(t): b for b, t in enumerate(data.datas[c].tasks)}
+            out.append((c, [local[j] for j in route]))
+    return out
+
+
+def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int]]) -> None:
+    """Give the variables the values of a plan (instance task indices per UAV)."""
+    for var in model.x.values():
+        var.set_value(0)
+    for c, local in _local_routes(data, routes):
+        for a, b in itertools.pairwise([DEPOT, *[b + 1 for b in local], DEPOT]):
+            model.x[c, a, b].set_value(1)
+    if hasattr(model, "z"):
+        model.z.set_value(plan_cost_s(data, "makespan", routes))
+
+
+def plan_cost_s(data: ArcModelData, objective: Objective, plan: list[list[int]]) -> float:
+    """The model's objective for a plan (instance task indices per UAV), s."""
+    times = [route_cost_s(data.datas[c], local) for c, local in _local_routes(data, plan)]
+    if objective == "makespan":
+        return max(times, default=0.0)
+    return sum(times) / len(plan) if plan else 0.0
+
+
+def read_solution(model: pyo.ConcreteModel, data: ArcModelData,
+                  values: dict[tuple[int, int, int], float] | None = None
+                  ) -> tuple[list[list[list[int]]], list[list[list[int]]]]:
+    """Per class, its routes (node lists from the depot, without it) and its loops
+    that miss the depot (node lists); of the variables' values, or of ``values``."""
+    routes, loops = [], []
+    for c in range(len(data.datas)):
+        succ: dict[int, list[int]] = {}
+        for arc in model.arcs_of[c]:
+            value = model.x[arc].value if values is None else values.get(arc)
+            if (value or 0.0) > 0.5:
+                succ.setdefault(arc[1], []).append(arc[2])
+        class_routes = []
+        for first in succ.pop(DEPOT, []):
+            route, a = [], first
+            while a != DEPOT:
+                route.append(a)
+                a = succ.pop(a)[0]
+            class_routes.append(route)
+        class_loops = []
+        while succ:
+            start = next(iter(succ))
+            loop, a = [], start
+            while a in succ:
+                loop.append(a)
+                a = succ.pop(a)[0]
+            class_loops.append(loop)
+        routes.append(class_routes)
+        loops.append(class_loops)
+    return routes, loops
+
+
+def plan_of(instance: Instance, data: ArcModelData, routes: list[list[list[int]]]
+             ) -> list[list[int]]:
+    plan: list[list[int]] = [[] for _ in range(instance.m)]
+    for c, class_routes in enumerate(routes):
+        for i, route in zip(data.classes[c], class_routes, strict=False):
+            plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
+    return plan

@@ -1,0 +1,129 @@
+"""UAV classes and what both exact models know about a class's routes.
+
+A *class* is a group of UAVs that are interchangeable (same depot, speed, altitude,
+battery, coverage); a route of the class can be flown by any of its members. For a
+class, :class:`ClassData` holds the tasks it may serve and the leg times, energies and
+allowed legs among them. Limits are stored as caps (:func:`mdcopt.tolerances.limit_cap`),
+so that a route the models accept is one the evaluator accepts, and the reverse.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mdcopt.feasibility import alone_checks
+from mdcopt.instance import Instance
+from mdcopt.tolerances import limit_cap, within
+
+
+@dataclass
+class ClassData:
+    """One UAV class: its tasks (local index b is instance task ``tasks[b]``) and legs."""
+
+    uavs: list[int]
+    tasks: NDArray[np.intp]  # instance indices of the tasks the class can serve
+    out_s: NDArray[np.float64]  # depot -> task flight time, s
+    back_s: NDArray[np.float64]  # task -> depot flight time, s
+    leg_s: NDArray[np.float64]  # task -> task flight time, s
+    tran_s: NDArray[np.float64]
+    finish_cap_s: NDArray[np.float64]  # latest finish that meets the deadline (inf: none)
+    out_j: NDArray[np.float64]  # depot -> task energy incl. hover at the task, J
+    leg_j: NDArray[np.float64]  # task -> task energy incl. hover at the head, J
+    back_j: NDArray[np.float64]
+    battery_j: float
+    battery_cap_j: float  # the most energy a route may use (the battery, with tolerance)
+    fly_power_w: float  # energy per second of flight, W
+    hover_w: float
+    out_ok: NDArray[np.bool_]  # link: depot -> task allowed
+    leg_ok: NDArray[np.bool_]  # link: task -> task allowed
+
+    @property
+    def size(self) -> int:
+        """Number of tasks the class can serve."""
+        return int(self.tasks.size)
+
+    @property
+    def timed(self) -> bool:
+        """Whether a deadline can bind."""
+        return bool(np.isfinite(self.finish_cap_s).any())
+
+    @property
+    def powered(self) -> bool:
+        """Whether the battery can bind."""
+        return math.isfinite(self.battery_j)
+
+    def local_of(self) -> dict[int, int]:
+        """Instance task index -> local index."""
+        return {int(t): b for b, t in enumerate(self.tasks)}
+
+
+def uav_classes(instance: Instance) -> list[list[int]]:
+    """Groups of interchangeable UAVs, in order of their first member."""
+    groups: dict[tuple[float, ...], list[int]] = {}
+    for i, u in enumerate(instance.uavs):
+        key = (u.x, u.y, u.speed_mps, u.altitude_m, float(instance.battery_j[i]),
+               float(instance.coverage_m[i]))
+        groups.setdefault(key, []).append(i)
+    return list(groups.values())
+
+
+def class_data(instance: Instance, uavs: list[int]) -> ClassData:
+    """Build the class's data; tasks it cannot serve even alone are left out."""
+    i = uavs[0]
+    v = instance.speed_mps[i]
+    per_m = instance.fly_energy_per_m_j[i]
+    hover = instance.hover_power_w
+    tasks = np.flatnonzero(alone_checks(instance, uavs=np.array([i])).servable[0])
+    tran = instance.transmission_s[tasks]
+    xy = instance.task_xy[tasks]
+    dd = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    link = np.asarray(instance.link_radius_m(i, tasks), dtype=float).reshape(-1)
+    d0 = instance.depot_distance_m(i, tasks)
+    leg_ok = within(dd, link[None, :])
+    np.fill_diagonal(leg_ok, False)
+    battery = float(instance.battery_j[i])
+    return ClassData(
+        uavs=uavs, tasks=tasks, out_s=d0 / v, back_s=d0 / v, leg_s=dd / v, tran_s=tran,
+        finish_cap_s=limit_cap(instance.deadline_s[tasks]),
+        out_j=d0 * per_m + hover * tran, leg_j=dd * per_m + hover * tran[None, :],
+        back_j=d0 * per_m, battery_j=battery, battery_cap_j=float(limit_cap(battery)),
+        fly_power_w=float(instance.fly_power_w[i]), hover_w=float(hover),
+        out_ok=within(d0, link), leg_ok=leg_ok,
+    )
+
+
+def route_cost_s(data: ClassData, local: list[int]) -> float:
+    """Completion time of a route given by local task indices, s."""
+    t = data.out_s[local[0]] + data.tran_s[local[0]]
+    for a, b in itertools.pairwise(local):
+        t += data.leg_s[a, b] + data.tran_s[b]
+    return float(t + data.back_s[local[-1]])
+
+
+def route_energy_j(data: ClassData, local: list[int]) -> float:
+    """Energy of a route given by local task indices (flight and hovers), J."""
+    e = data.out_j[local[0]]
+    for a, b in itertools.pairwise(local):
+        e += data.leg_j[a, b]
+    return float(e + data.back_j[local[-1]])
+
+
+def route_usable(data: ClassData, local: list[int]) -> bool:
+    """Whether a route (local indices) visits each task once and keeps every limit."""
+    if len(set(local)) != len(local) or not data.out_ok[local[0]]:
+        return False
+    t = data.out_s[local[0]] + data.tran_s[local[0]]
+    if t > data.finish_cap_s[local[0]]:
+        return False
+    for a, b in itertools.pairwise(local):
+        if not data.leg_ok[a, b]:
+            return False
+        t += data.leg_s[a, b] + data.tran_s[b]
+        if t > data.finish_cap_s[b]:
+            return False
+    return not data.powered or route_energy_j(data, local) <= data.battery_cap_j

@@ -1,0 +1,251 @@
+"""Elementary labeling: the routes of a class whose reduced cost is below a threshold.
+
+For duals pi (tasks) and mu (the slot's fleet row), a route's reduced cost is
+``w * c(route) - sum(pi_j) - mu``, with ``c`` its completion time and ``w`` the
+slot's weight (1/m for ``avg``, lambda_s for ``makespan``). :class:`Labeling` finds
+
+* pricing (``same_set_only=False``): routes below the threshold, where a label at a
+  task dominates those that visited a superset of its tasks later, with more energy
+  and a higher reduced cost; or
+* enumeration (``same_set_only=True``): every task set with a route below the
+  threshold, with its cheapest route; labels compete only with labels of the same set,
+  which is what makes the enumeration complete (it proves optima, see
+  :mod:`mdcopt.models.routes.driver`).
+
+Deadlines, battery (with the return home) and the link radius are enforced while
+extending a label, so every route found is feasible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mdcopt.models.budget import TimeBudget
+from mdcopt.models.classes import ClassData, route_cost_s
+from mdcopt.tolerances import COMPARE_ATOL, REDUCED_COST_TOL
+
+
+@dataclass(frozen=True)
+class Route:
+    """A route of a class: task indices (of the instance) in visiting order.
+
+    ``usable`` is False for routes of a relaxation (a task twice, or a limit broken):
+    they may sit in the LP, never in a plan.
+    """
+
+    cls: int
+    tasks: tuple[int, ...]
+    cost_s: float  # completion time, s
+    mask: int  # bitmask over the class's local task indices
+    usable: bool = True
+
+
+def route_of(data: ClassData, cls: int, local: list[int], usable: bool = True) -> Route:
+    """The :class:`Route` of local task indices ``local``."""
+    mask = 0
+    for b in local:
+        mask |= 1 << b
+    return Route(cls, tuple(int(data.tasks[b]) for b in local), route_cost_s(data, local),
+                 mask, usable)
+
+
+@dataclass(frozen=True)
+class PricingQuery:
+    """What a pricing or enumeration asks of a class, in the master's units."""
+
+    duals: NDArray[np.float64]  # pi_j of the class's tasks (local order)
+    mu: float  # dual of the slot's fleet row (<= 0)
+    weight: float  # multiplies the completion time in the reduced cost
+    threshold: float = -REDUCED_COST_TOL  # keep routes with reduced cost <= this
+    max_cost_s: float = math.inf  # routes with a longer completion time are not wanted
+
+    def reduced(self, cost_s: float, tasks_dual: float) -> float:
+        """Reduced cost of a route of cost ``cost_s`` whose tasks' duals sum to
+        ``tasks_dual``."""
+        return self.weight * cost_s - tasks_dual - self.mu
+
+
+class LabelLimit(Exception):  # noqa: N818 - a limit, not an error
+    """The labeling created more labels than it was allowed to."""
+
+
+class Labeling:
+    """One labeling run over a class (see the module docstring).
+
+    Parameters
+    ----------
+    data, cls
+        The class and its index (recorded in the routes).
+    query
+        Duals, weight, threshold.
+    same_set_only
+        Enumeration (True) or pricing (False).
+    keep_per_node
+        Heuristic pricing: keep only this many best labels per task and extension
+        round (``None``: exact).
+    max_labels
+        Raise :class:`LabelLimit` past this many labels.
+    budget
+        Raise :class:`mdcopt.models.budget.TimeUp` when it runs out.
+    ng, ng_bounds
+        An ng relaxation of the class (:class:`mdcopt.models.routes.ng.NgRelaxation`)
+        and its completion bounds at these duals: a label whose reduced cost plus the
+        bound of its (task, ng-memory) state exceeds the threshold is pruned.
+    """
+
+    def __init__(self, data: ClassData, cls: int, query: PricingQuery, *,
+                 same_set_only: bool = False, keep_per_node: int | None = None,
+                 max_labels: int = 2_000_000, budget: TimeBudget | None = None,
+                 ng: object | None = None, ng_bounds: NDArray[np.float64] | None = None):
+        self.data, self.cls, self.q = data, cls, query
+        self.same_set_only, self.keep_per_node = same_set_only, keep_per_node
+        self.max_labels, self.budget = max_labels, budget
+        self.ng_to = None if ng is None or ng_bounds is None else ng.to  # type: ignore[attr-defined]
+        self.ng_bounds = ng_bounds
+        # Label columns.
+        self.node: list[int] = []
+        self.mask: list[int] = []
+        self.time_s: list[float] = []
+        self.energy_j: list[float] = []
+        self.cost: list[float] = []
+        self.spent: list[float] = []
+        self.parent: list[int] = []
+        self.memory: list[int] = []
+        # Labels that may dominate a new one: per task (pricing) or per (task, set).
+        self.buckets: dict[tuple[int, int], list[int]] = {}
+        self.best: dict[int, tuple[float, int]] = {}  # set -> (reduced cost, label)
+        self._completion_bound()
+
+    def _completion_bound(self) -> None:
+        """Each unvisited task can add at most its 'profit' to what a label gains."""
+        d, q = self.data, self.q
+        cheapest_in = np.minimum(d.out_s, np.where(d.leg_ok, d.leg_s, np.inf).min(
+            axis=0, initial=np.inf))
+        self.profit = np.maximum(0.0, q.duals - q.weight * (cheapest_in + d.tran_s))
+        self.total_profit = float(self.profit.sum())
+        self.min_back_s = float(d.back_s.min())
+
+    def _hopeless(self, r: float, spent: float) -> bool:
+        q = self.q
+        rest = self.total_profit - spent
+        return r - rest + q.weight * self.min_back_s - q.mu > q.threshold + COMPARE_ATOL
+
+    def _key(self, b: int, msk: int) -> tuple[int, int]:
+        return (b, msk) if self.same_set_only else (b, 0)
+
+    def _dominated(self, group: list[int], msk: int, t: float, e: float, r: float) -> bool:
+        d = self.data
+        for p in group:
+            if (self.cost[p] <= r + COMPARE_ATOL
+                    and (not d.timed or self.time_s[p] <= t + COMPARE_ATOL)
+                    and (not d.powered or self.energy_j[p] <= e + COMPARE_ATOL)
+                    and (self.same_set_only or self.mask[p] & ~msk == 0)):
+                return True
+        return False
+
+    def _insert(self, b: int, msk: int, t: float, e: float, r: float, spent: float,
+                parent: int, mem: int) -> int:
+        p = len(self.node)
+        self.node.append(b)
+        self.mask.append(msk)
+        self.time_s.append(t)
+        self.energy_j.append(e)
+        self.cost.append(r)
+        self.spent.append(spent)
+        self.parent.append(parent)
+        self.memory.append(mem)
+        self.buckets.setdefault(self._key(b, msk), []).append(p)
+        if p >= self.max_labels:
+            raise LabelLimit(f"more than {self.max_labels} labels")
+        if self.budget is not None and p % 4096 == 0:
+            self.budget.check()
+        rc = r + self.q.weight * self.data.back_s[b] - self.q.mu
+        if (rc <= self.q.threshold and t + self.data.back_s[b] <= self.q.max_cost_s
+                + COMPARE_ATOL and (msk not in self.best or rc < self.best[msk][0])):
+            self.best[msk] = (rc, p)
+        return p
+
+    def _start(self) -> list[int]:
+        d, q = self.data, self.q
+        frontier = []
+        for b in np.flatnonzero(d.out_ok).tolist():
+            t = d.out_s[b] + d.tran_s[b]
+            e = d.out_j[b]
+            if t > d.finish_cap_s[b] or (d.powered and e + d.back_j[b] > d.battery_cap_j):
+                continue
+            r = q.weight * t - q.duals[b]
+            if self.ng_bounds is not None and r + self.ng_bounds[b, 1] > q.threshold + COMPARE_ATOL:
+                continue
+            frontier.append(self._insert(b, 1 << b, t, e, r, self.profit[b], -1, 1))
+        return frontier
+
+    def _extend(self, p: int, fresh: dict[tuple[int, int], list[int]]) -> list[int]:
+        """The labels that extend label ``p`` by one task and survive."""
+        d, q = self.data, self.q
+        a, msk, t0, e0, r0, sp0 = (self.node[p], self.mask[p], self.time_s[p],
+                                   self.energy_j[p], self.cost[p], self.spent[p])
+        if self._hopeless(r0, sp0):
+            return []
+        out = []
+        for b in np.flatnonzero(d.leg_ok[a]).tolist():
+            bit = 1 << b
+            if msk & bit:
+                continue
+            t = t0 + d.leg_s[a, b] + d.tran_s[b]
+            if t > d.finish_cap_s[b] or t + d.back_s[b] > q.max_cost_s + COMPARE_ATOL:
+                continue
+            e = e0 + d.leg_j[a, b]
+            if d.powered and e + d.back_j[b] > d.battery_cap_j:
+                continue
+            r = r0 + q.weight * (d.leg_s[a, b] + d.tran_s[b]) - q.duals[b]
+            sp = sp0 + self.profit[b]
+            if self._hopeless(r, sp):
+                continue
+            mem = 1
+            if self.ng_to is not None and self.ng_bounds is not None:
+                mem = int(self.ng_to[a, b, self.memory[p]])
+                if mem < 0 or r + self.ng_bounds[b, mem] > q.threshold + COMPARE_ATOL:
+                    continue
+            # Heuristic pricing keeps few labels per task and round: it compares within
+            # the round (``fresh``), not with every label ever made at the task.
+            key = self._key(b, msk | bit)
+            group = fresh.get(key, []) if self.keep_per_node is not None else \
+                self.buckets.get(key, [])
+            if self._dominated(group, msk | bit, t, e, r):
+                continue
+            new = self._insert(b, msk | bit, t, e, r, sp, p, mem)
+            fresh.setdefault(key, []).append(new)
+            out.append(new)
+        return out
+
+    def _prune_round(self, new: list[int]) -> list[int]:
+        if self.keep_per_node is None:
+            return new
+        per: dict[int, list[int]] = {}
+        for p in new:
+            per.setdefault(self.node[p], []).append(p)
+        return [p for group in per.values()
+                for p in sorted(group, key=self.cost.__getitem__)[:self.keep_per_node]]
+
+    def run(self) -> list[tuple[float, Route]]:
+        """The routes found, one per task set (its best), by reduced cost."""
+        if self.data.size == 0:
+            return []
+        frontier = self._start()
+        while frontier:
+            fresh: dict[tuple[int, int], list[int]] = {}
+            new = [nq for p in frontier for nq in self._extend(p, fresh)]
+            frontier = self._prune_round(new)
+        out = []
+        for rc, p in self.best.values():
+            local: list[int] = []
+            while p != -1:
+                local.append(self.node[p])
+                p = self.parent[p]
+            out.append((rc, route_of(self.data, self.cls, local[::-1])))
+        out.sort(key=lambda item: (item[0], item[1].tasks))
+        return out
