@@ -12,16 +12,17 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mdcopt import io
-from mdcopt.errors import InputError, SolverError
+from mdcopt.errors import InputError, OptionError, SolverError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import AUTO, DISTRIBUTIONS, TAKEOFFS, ScenarioConfig, generate
 from mdcopt.instance import Channel, ConstantEnergy, RotaryWingEnergy
+from mdcopt.models.exact import MODELS
 from mdcopt.physics import wavelength_m
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import OBJECTIVES, Result
 from mdcopt.tables import format_instance, format_result
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def _number_or(keywords: tuple[str, ...]):
@@ -62,7 +63,14 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("solve", help="solve an instance with a registered method",
                        description="Methods: " + "; ".join(
-                           f"{m.name}: {m.summary}" for m in METHODS.values()))
+                           f"{m.name}: {m.summary}" for m in METHODS.values())
+                       + ". Statuses: optimal (proven), feasible (a plan; with --exact, "
+                         "bound_s is the best bound proven and gap its distance), violated, "
+                         "incomplete, infeasible (proven), no_solution (the time limit "
+                         "stopped the search before a plan). --exact uses its whole time "
+                         "limit unless it proves the answer; Ctrl-C stops it like a time "
+                         "limit (exit 130). The result JSON has 'trace': [t_s, incumbent_s, "
+                         "bound_s] over time.")
     p.add_argument("instance", help="instance JSON file")
     p.add_argument("--method", choices=sorted(METHODS), default="sc-mdc-ta")
     p.add_argument("--strict", action="store_true",
@@ -72,9 +80,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="seconds for exact (default 60) and ortools (default 5)")
     p.add_argument("--solver", default="appsi_highs",
                    help="Pyomo solver for the exact integer models (gurobi, cplex, scip, ...)")
-    p.add_argument("--model", choices=("auto", "routes", "arcs", "compact"), default="auto",
-                   help="exact formulation: auto, route-based, arc-based with lazy cuts, "
-                        "or the compact teaching model")
+    p.add_argument("--model", choices=MODELS, default="auto",
+                   help="exact formulation: auto (a portfolio), route-based, arc-based with "
+                        "lazy cuts, or the compact teaching model")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="exact: one progress line per event on stderr (time, incumbent, "
+                        "bound, gap)")
     p.add_argument("--allow-drop", action="store_true",
                    help="exact/ortools: serve as many tasks as possible, then minimise")
     _add_objective(p)
@@ -217,12 +228,16 @@ def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
                          "--time-limit" if args.time_limit is not None else "--allow-drop",
                          "solve")
     if kind == "exact":
-        if args.model == "arcs" and args.allow_drop:
-            raise InputError("the arc model serves every task; use --model auto or routes",
-                             "--allow-drop", "solve")
         options["solver"] = args.solver
         options["model"] = args.model
+        options["verbose"] = args.verbose
+    elif args.verbose:
+        raise InputError(f"applies to exact, not {method}", "--verbose", "solve")
     return options
+
+
+FLAGS = {"time_limit_s": "--time-limit", "allow_drop": "--allow-drop"}
+"""CLI flags of the API options whose names differ."""
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -232,11 +247,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if method != "sc-mdc-ta":
             raise InputError("--strict applies to sc-mdc-ta only", "--strict", "solve")
         method = "sc-mdc-ta-strict"
-    result = solve(instance, method, args.objective, **_solve_options(args, method))
+    try:
+        result = solve(instance, method, args.objective, **_solve_options(args, method))
+    except OptionError as exc:
+        flag = FLAGS.get(exc.field or "", f"--{(exc.field or '').replace('_', '-')}")
+        raise InputError(exc.message, flag, "solve") from None
     if args.output:
         io.write_json(args.output, result.to_dict())
     _print_result(result, args.json)
-    return EXIT_OK
+    return EXIT_INTERRUPTED if result.extra.get("exact", {}).get("interrupted") else EXIT_OK
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -312,7 +331,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILURE
     except KeyboardInterrupt:
         print("mdcopt: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
 Prints the instance's figures, solves it with every registered method, prints one
 comparison table with each method's gap to the exact solver's proven bound, and writes
-the route maps and the result documents to a folder.
+the route maps, the exact solve's trace and the result documents to a folder.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def run_demo(instance_path: str | None, out: Path) -> int:
     """Run the demo; returns the exit status."""
     import matplotlib.pyplot as plt
 
-    from mdcopt.plotting import plot_routes
+    from mdcopt.plotting import plot_routes, plot_trace
 
     instance = io.read_instance(instance_path) if instance_path else demo_instance()
     print(format_instance(instance))
@@ -57,5 +57,11 @@ def run_demo(instance_path: str | None, out: Path) -> int:
     fig.tight_layout()
     fig.savefig(out / "routes.png", dpi=120)
     plt.close(fig)
-    print(f"\nroute map: {out / 'routes.png'}; result documents: {out}/<method>.json")
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    plot_trace(exact, ax=ax)
+    fig.tight_layout()
+    fig.savefig(out / "exact_trace.png", dpi=120)
+    plt.close(fig)
+    print(f"\nroute map: {out / 'routes.png'}; the exact solve's incumbent and bound over "
+          f"time: {out / 'exact_trace.png'}; result documents: {out}/<method>.json")
     return 0

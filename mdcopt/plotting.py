@@ -62,3 +62,24 @@ def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
     if instance.m <= 12:
         ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     return ax
+
+
+def plot_trace(result: Result, ax: Axes | None = None) -> Axes:
+    """Incumbent and proven bound of an exact solve over time (``result.extra["trace"]``),
+    as steps: the incumbent falls, the bound rises, the gap is the space between."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 3.6))
+    trace = result.extra.get("trace") or []
+    for column, label, style in ((1, "incumbent (best plan)", "-"), (2, "proven bound", "--")):
+        points = [(t, v) for t, *values in trace if (v := values[column - 1]) is not None]
+        if points:
+            ts, vs = zip(*points, strict=True)
+            end = max(result.runtime_s, ts[-1])
+            ax.step([*ts, end], [*vs, vs[-1]], style, where="post", label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"{result.objective} (s)")
+    gap = "" if result.gap is None else f", gap {100 * result.gap:.2f} %"
+    ax.set_title(f"{result.method} on {result.instance}: {result.status}{gap}", fontsize=10)
+    if trace:
+        ax.legend(loc="best", fontsize=8)
+    return ax

@@ -8,12 +8,13 @@ method runs, not when mdcopt is imported.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import import_module
 from typing import Any
 
-from mdcopt.errors import InputError
+from mdcopt.errors import OptionError
 from mdcopt.instance import Instance
 from mdcopt.result import OBJECTIVES, Objective, Result
 
@@ -74,10 +75,22 @@ def solve(instance: Instance, method: str = "sc-mdc-ta", objective: Objective = 
     -------
     Result
         Scored by :func:`mdcopt.evaluator.evaluate`.
+
+    Raises
+    ------
+    OptionError
+        For an unknown method, objective or option of the method.
     """
     if method not in METHODS:
-        raise InputError(f"unknown method {method!r} (known: {', '.join(METHODS)})", "method")
+        raise OptionError(f"unknown method {method!r} (known: {', '.join(METHODS)})", "method")
     if objective not in OBJECTIVES:
-        raise InputError(f"must be one of {', '.join(OBJECTIVES)}", "objective")
+        raise OptionError(f"must be one of {', '.join(OBJECTIVES)}", "objective")
     entry = METHODS[method]
-    return entry.load()(instance, objective=objective, **dict(entry.fixed), **options)
+    func = entry.load()
+    accepted = set(inspect.signature(func).parameters) - {"instance", "objective"}
+    accepted -= {name for name, _ in entry.fixed}
+    for name in options:
+        if name not in accepted:
+            raise OptionError(f"{method} takes no option {name!r} (it takes: "
+                              f"{', '.join(sorted(accepted)) or 'none'})", name)
+    return func(instance, objective=objective, **dict(entry.fixed), **options)

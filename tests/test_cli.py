@@ -130,7 +130,10 @@ def test_solve_option_errors(capsys):
     assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "--strict"]) == 2
 
 
-def test_unknown_pyomo_solver_is_reported(capsys):
-    code = main(["solve", str(DATA / "tiny.json"), "--exact", "--solver", "no-such-solver"])
-    assert code == 1
-    assert "no-such-solver" in capsys.readouterr().err
+def test_unknown_pyomo_solver_is_refused_in_one_line(capsys):
+    code = main(["solve", str(DATA / "tiny.json"), "--exact", "--solver", "no-such-solver",
+                 "--json"])
+    assert code == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "Traceback" not in err
+    assert err.count("\n") == 1 and "--solver" in err and "no-such-solver" in err

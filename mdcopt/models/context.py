@@ -77,6 +77,8 @@ class SolveContext:
     bound_s: float = -math.inf  # best proven lower bound on the objective
     notes: list[str] = field(default_factory=list)
     stats: dict[str, Any] = field(default_factory=dict)
+    plan_source: str | None = None  # which part of the solve found the best plan
+    bound_source: str | None = None  # ... and proved the best bound
 
     @classmethod
     def create(cls, instance: Instance, objective: Objective, time_limit_s: float, *,
@@ -102,6 +104,7 @@ class SolveContext:
         if self.routes is not None and key >= (self.unserved, self.value_s):
             return False
         self.routes, self.unserved, self.value_s = routes, key[0], key[1]
+        self.plan_source = source
         self.event(f"plan ({source})")
         return True
 
@@ -111,6 +114,7 @@ class SolveContext:
         if bound_s is None or self.allow_drop or not bound_s > self.bound_s:
             return
         self.bound_s = float(bound_s)
+        self.bound_source = source
         self.event(f"bound ({source})")
 
     def event(self, phase: str) -> None:
@@ -154,7 +158,8 @@ class SolveContext:
         else:
             bound = self.value_s if proven else (None if self.allow_drop
                                                  else self.shown_bound())
-            why = "proven optimal" if proven else f"stopped: {stopped or 'search ended'}"
+            why = ("proven optimal" if proven else "interrupted" if self.budget.interrupted
+                   else f"stopped: {stopped or 'search ended'}")
             result = evaluate(self.instance, Plan.from_indices(self.instance, self.routes),
                               objective=self.objective, method="exact",
                               allow_drop=self.allow_drop, bound_s=bound,
@@ -162,8 +167,16 @@ class SolveContext:
                               message=self._message(why))
         self.progress.event(runtime, "end", result.objective_s if self.routes else None,
                             result.bound_s)
-        extra = {"exact": {"model": model, **self.stats}, "trace": self.progress.trace}
+        extra = {"exact": {"model": model, "interrupted": self.budget.interrupted,
+                           "plan_from": self.plan_source, "bound_from": self.bound_source,
+                           **self.stats},
+                 "trace": self.progress.trace}
         return replace(result, extra=extra)
 
     def _message(self, head: str) -> str:
-        return "; ".join([head, *self.notes])
+        sources = []
+        if self.plan_source:
+            sources.append(f"plan from {self.plan_source}")
+        if self.bound_source and not self.allow_drop:
+            sources.append(f"bound from {self.bound_source}")
+        return "; ".join([head, *sources, *self.notes])

@@ -27,12 +27,12 @@ from typing import TextIO
 import numpy as np
 
 from mdcopt.errors import OptionError
-from mdcopt.feasibility import alone_checks, infeasibility_reason
+from mdcopt.feasibility import alone_checks, infeasibility_reason, trivial_bound_s
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeUp
 from mdcopt.models.classes import uav_classes
 from mdcopt.models.context import Outcome, SolveContext
-from mdcopt.models.mip import HIGHS, check_solver
+from mdcopt.models.highs import HIGHS
 from mdcopt.models.routes.subset_table import SUBSET_DP_MAX_TASKS
 from mdcopt.result import OBJECTIVES, Objective, Result
 
@@ -104,6 +104,8 @@ def _check_options(objective: str, time_limit_s: float, solver: str, model: str,
     if model == "arcs" and allow_drop:
         raise OptionError("the arc model serves every task; drop tasks with model "
                           "'auto', 'routes' or 'compact'", "allow_drop")
+    from mdcopt.models.mip import check_solver
+
     check_solver(solver)
     if solver != HIGHS and model in HIGHS_ONLY:
         raise OptionError(f"{HIGHS_ONLY[model]} runs on HiGHS only (it re-solves one "
@@ -122,6 +124,8 @@ def _solve(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     if instance.n == 0 or (reason is not None and len(reason[1]) == instance.n):
         ctx.offer([[] for _ in instance.uavs], "no task to serve")
         return Outcome(closed=True), "checks"
+    ctx.raise_bound(trivial_bound_s(instance, ctx.objective, list(range(instance.n))),
+                    "the farthest task")
     portfolio = _portfolio(ctx, model, dropped=reason is not None)
     if portfolio != ["tsp"]:
         _incumbent(ctx)

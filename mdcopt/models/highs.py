@@ -6,11 +6,16 @@ Every integer solve whose bound mdcopt reports as proven goes through
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
+from pyomo.common.log import LoggingIntercept
 
 from mdcopt.models.budget import TimeBudget
+
+HIGHS = "appsi_highs"
+"""The default solver: HiGHS through Pyomo's persistent appsi interface."""
 
 HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
                        "primal_feasibility_tolerance": 1e-9}
@@ -59,7 +64,9 @@ def solve_appsi(opt: Any, model: Any, budget: TimeBudget) -> Any:
         if highs is not None:
             stop_on_interrupt(highs, budget)
         opt._mdcopt_watched = highs
-    return opt.solve(model)
+    # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
+    with LoggingIntercept(level=logging.WARNING):
+        return opt.solve(model)
 
 
 class ImprovingSolutions:

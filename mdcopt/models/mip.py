@@ -20,9 +20,7 @@ from pyomo.contrib.appsi.base import TerminationCondition
 
 from mdcopt.errors import OptionError, SolverError
 from mdcopt.models.budget import TimeBudget
-from mdcopt.models.highs import exact_highs, solve_appsi
-
-HIGHS = "appsi_highs"
+from mdcopt.models.highs import HIGHS, exact_highs, solve_appsi
 
 TIME_LIMIT_OPTIONS = {"gurobi": "TimeLimit", "gurobi_direct": "TimeLimit",
                       "gurobi_persistent": "TimeLimit", "cplex": "timelimit",
@@ -44,12 +42,14 @@ def check_solver(name: str) -> None:
         return
     with capture_output(capture_fd=True), LoggingIntercept(level=logging.WARNING):
         try:
-            available = bool(pyo.SolverFactory(name).available(exception_flag=False))
+            opt = pyo.SolverFactory(name)
+            available = bool(opt.available(exception_flag=False))
         except Exception:  # Pyomo raises a variety of errors for broken plugins
             available = False
     if not available:
         raise OptionError(f"Pyomo solver {name!r} is unknown or not installed "
                           f"(the default is {HIGHS})", "solver")
+    _give_time_limit(opt, name, 1.0)  # refuses a solver mdcopt cannot limit
 
 
 @dataclass(frozen=True)
@@ -83,15 +83,24 @@ def _run_highs(model: pyo.ConcreteModel, budget: TimeBudget, warm: bool) -> MipS
                      float(bound) if bound is not None and math.isfinite(bound) else None)
 
 
-def _run_factory(model: pyo.ConcreteModel, solver: str, budget: TimeBudget,
-                 warm: bool) -> MipStatus:
-    opt = pyo.SolverFactory(solver)
-    key = TIME_LIMIT_OPTIONS.get(solver.split("_")[0] if solver not in TIME_LIMIT_OPTIONS
-                                 else solver)
+def _give_time_limit(opt: Any, solver: str, seconds: float) -> None:
+    """Set the solver's time limit: its config (Pyomo's newer interfaces) or its
+    option of that name (:data:`TIME_LIMIT_OPTIONS`); a solver with neither is refused."""
+    config = getattr(opt, "config", None)
+    if config is not None and hasattr(config, "time_limit"):
+        config.time_limit = seconds
+        return
+    key = TIME_LIMIT_OPTIONS.get(solver, TIME_LIMIT_OPTIONS.get(solver.split("_")[0]))
     if key is None:
         raise OptionError(f"mdcopt does not know how to give {solver!r} a time limit "
                           f"(known: {', '.join(sorted(TIME_LIMIT_OPTIONS))})", "solver")
-    opt.options[key] = budget.call_limit_s()
+    opt.options[key] = seconds
+
+
+def _run_factory(model: pyo.ConcreteModel, solver: str, budget: TimeBudget,
+                 warm: bool) -> MipStatus:
+    opt = pyo.SolverFactory(solver)
+    _give_time_limit(opt, solver, budget.call_limit_s())
     kwargs: dict[str, Any] = {"load_solutions": False}
     if warm and opt.warm_start_capable():
         kwargs["warmstart"] = True

@@ -34,9 +34,9 @@ import pyomo.environ as pyo
 from numpy.typing import NDArray
 from pyomo.common.tee import capture_output
 
-from mdcopt.models.budget import TimeBudget
-from mdcopt.models.highs import HIGHS_EXACT_OPTIONS, stop_on_interrupt
-from mdcopt.models.mip import HIGHS, MipStatus, run_mip
+from mdcopt.models.budget import TimeBudget, TimeUp
+from mdcopt.models.highs import HIGHS, HIGHS_EXACT_OPTIONS, stop_on_interrupt
+from mdcopt.models.mip import MipStatus, run_mip
 from mdcopt.models.routes.labeling import Route
 from mdcopt.result import Objective
 
@@ -113,7 +113,10 @@ class MasterLP:
         self.h.setOptionValue("time_limit", self.budget.call_limit_s())
         self.h.run()
         self.budget.check()
-        if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        status = self.h.getModelStatus()
+        if status in (highspy.HighsModelStatus.kTimeLimit, highspy.HighsModelStatus.kInterrupt):
+            raise TimeUp("time limit")  # HiGHS's clock ran out a moment before ours
+        if status != highspy.HighsModelStatus.kOptimal:
             raise RuntimeError(f"master LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
         sol = self.h.getSolution()
         y = np.asarray(sol.row_dual)
