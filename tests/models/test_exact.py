@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from mdcopt import io
+from mdcopt.feasibility import infeasibility_reason
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.heuristics.cd_mdc_ta import solve_cd_mdc_ta
 from mdcopt.heuristics.sc_mdc_ta import solve_sc_mdc_ta
 from mdcopt.instance import Instance, Task, Uav
-from mdcopt.feasibility import infeasibility_reason
 from mdcopt.models.exact import solve_exact
 
 from ..conftest import make_instance

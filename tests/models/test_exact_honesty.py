@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import highspy
 import pyomo.environ as pyo
@@ -75,7 +76,7 @@ def test_unproven_solve_uses_its_limit_and_proves_a_real_bound(edge50):
     if result.status == "optimal":
         pytest.skip("proven within the limit on this machine")
     assert result.status == "feasible"
-    assert 0.9 * 20.0 <= result.runtime_s and wall <= 20.0 * 1.1 + 2.0
+    assert result.runtime_s >= 0.9 * 20.0 and wall <= 20.0 * 1.1 + 2.0
     # The trivial bound ("someone flies to the farthest task") was 29.4 here.
     assert result.bound_s >= 0.9 * result.objective_s
     assert "stopped: time limit" in result.message
@@ -97,7 +98,7 @@ def test_trace_is_ordered_and_its_bounds_never_decrease(edge50):
 def test_trace_of_a_proven_solve_ends_at_the_optimum():
     result = solve_exact(io.read_instance(DATA / "golden_1.json"), "avg", time_limit_s=30)
     assert result.status == "optimal"
-    t, incumbent, bound = result.extra["trace"][-1]
+    _, incumbent, bound = result.extra["trace"][-1]
     assert incumbent == bound == pytest.approx(result.objective_s)
 
 
@@ -116,7 +117,7 @@ def test_bad_options_are_refused_before_any_work(options):
 class CountingHighs(type(pyo.SolverFactory("appsi_highs"))):  # type: ignore[misc]
     """HiGHS under another name: a stand-in for gurobi, cplex or scip."""
 
-    calls: list[float] = []
+    calls: ClassVar[list[float]] = []
 
     def solve(self, model, *args, **kwargs):
         CountingHighs.calls.append(self.config.time_limit)

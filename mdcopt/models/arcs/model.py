@@ -39,9 +39,10 @@ HiGHS has no lazy-constraint callback, so the cuts are added between re-solves o
 persistent model (as in :mod:`mdcopt.models.tsp`), for the solve's final solution and
 for the improving solutions it reported on the way
 (:class:`mdcopt.models.highs.ImprovingSolutions`); :mod:`mdcopt.models.arcs.driver`
-solves a root LP, then branches on the number of routes flown (``route_count``). Every model solved is a relaxation of
-its branch, so its bound is a proven lower bound there; a solution that needs no cut
-is a feasible plan, and then the solve proves it optimal within its branch.
+solves a root LP, then branches on the number of routes flown (``route_count``).
+Every model solved is a relaxation of its branch, so its bound is a proven lower bound
+there; a solution that needs no cut is a feasible plan, and then the solve proves it
+optimal within its branch.
 """
 
 from __future__ import annotations
