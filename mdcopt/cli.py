@@ -15,7 +15,7 @@ from mdcopt import io
 from mdcopt.errors import InputError, OptionError, SolverError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import AUTO, DISTRIBUTIONS, TAKEOFFS, ScenarioConfig, generate
-from mdcopt.instance import Channel, ConstantEnergy, RotaryWingEnergy
+from mdcopt.instance import Channel, ConstantEnergy, Instance, RotaryWingEnergy
 from mdcopt.models.exact import MODELS
 from mdcopt.physics import wavelength_m
 from mdcopt.registry import METHODS, solve
@@ -41,6 +41,15 @@ def _number_or(keywords: tuple[str, ...]):
     return convert
 
 
+def _add_text_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON result document")
+    p.add_argument("--full", action="store_true",
+                   help="text output: every task of every route (default: cut to a line)")
+    p.add_argument("--tasks", action="store_true",
+                   help="text output: a per-task table (UAV, arrival, finish, deadline, "
+                        "slack)")
+
+
 def _add_objective(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default="avg",
                    help="avg: mean completion time over all UAVs (eq. 15); makespan: max")
@@ -59,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan or result JSON file")
     _add_objective(p)
     p.add_argument("--allow-drop", action="store_true", help="unserved tasks are allowed")
-    p.add_argument("--json", action="store_true", help="print one JSON result document")
+    _add_text_options(p)
 
     p = sub.add_parser("solve", help="solve an instance with a registered method",
                        description="Methods: " + "; ".join(
@@ -89,7 +98,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-drop", action="store_true",
                    help="exact/ortools: serve as many tasks as possible, then minimise")
     _add_objective(p)
-    p.add_argument("--json", action="store_true", help="print one JSON result document")
+    _add_text_options(p)
     p.add_argument("-o", "--output", help="also write the result document to this file")
 
     p = sub.add_parser("generate", help="write one of the paper's scenarios (Section IV)",
@@ -153,6 +162,18 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="rebuild summary.md and figures from DIR/results.csv")
     p.add_argument("directory", metavar="DIR")
 
+    p = sub.add_parser("export", help="write the compact or the arc model as an LP or MPS file",
+                       description="Write a model for any MIP solver: the compact model whole "
+                                   "(its optimum is the problem's), or the arc model's root "
+                                   "with the cuts its root LP separates (a relaxation). "
+                                   "Names carry the instance's ids, e.g. x[U1,T3,T5].")
+    p.add_argument("instance", help="instance JSON file")
+    p.add_argument("--model", choices=("compact", "arcs"), default="compact")
+    _add_objective(p)
+    p.add_argument("--format", choices=("lp", "mps"), default=None,
+                   help="file format (default: from the output's extension, else lp)")
+    p.add_argument("-o", "--output", required=True, help="file to write")
+
     p = sub.add_parser("demo", help="run the methods on the bundled example")
     p.add_argument("--instance", help="another instance file instead of the bundled example")
     p.add_argument("--out", default="mdcopt-demo", help="folder for the route map and results")
@@ -179,11 +200,11 @@ def _config(args: argparse.Namespace) -> ScenarioConfig:
         channel=channel, energy=energy)
 
 
-def _print_result(result: Result, as_json: bool) -> None:
-    if as_json:
+def _print_result(result: Result, instance: Instance, args: argparse.Namespace) -> None:
+    if args.json:
         sys.stdout.write(io.result_to_json(result))
     else:
-        print(format_result(result))
+        print(format_result(result, instance, full=args.full, tasks=args.tasks))
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
@@ -210,7 +231,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     instance = io.read_instance(args.instance)
     plan = io.read_plan(args.plan, instance)
     result = evaluate(instance, plan, objective=args.objective, allow_drop=args.allow_drop)
-    _print_result(result, args.json)
+    _print_result(result, instance, args)
     return EXIT_OK
 
 
@@ -254,7 +275,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise InputError(exc.message, flag, "solve") from None
     if args.output:
         io.write_json(args.output, result.to_dict())
-    _print_result(result, args.json)
+    _print_result(result, instance, args)
     return EXIT_INTERRUPTED if result.extra.get("exact", {}).get("interrupted") else EXIT_OK
 
 
@@ -303,6 +324,20 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from mdcopt.models.export import export_model
+
+    instance = io.read_instance(args.instance)
+    suffix = Path(args.output).suffix.lower().lstrip(".")
+    fmt = args.format or (suffix if suffix in ("lp", "mps") else "lp")
+    try:
+        comment = export_model(instance, args.model, args.objective, fmt, args.output)
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror}", source=args.output) from None
+    print(f"wrote {args.output}: {comment.splitlines()[0]}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from mdcopt.demo import run_demo
 
@@ -311,7 +346,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
             "info": _cmd_info, "reproduce": _cmd_reproduce, "report": _cmd_report,
-            "demo": _cmd_demo}
+            "export": _cmd_export, "demo": _cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

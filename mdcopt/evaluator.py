@@ -17,7 +17,7 @@ import numpy as np
 from mdcopt.errors import SolverError
 from mdcopt.instance import Instance
 from mdcopt.plan import Plan
-from mdcopt.result import OBJECTIVES, Objective, Result, Status, Violation
+from mdcopt.result import OBJECTIVES, Objective, Result, Status, Violation, Visit
 from mdcopt.tolerances import BOUND_SLACK_RTOL, proves, within
 
 
@@ -52,19 +52,27 @@ def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...]
     energy = instance.fly_power_w[uav] * flight / u.speed_mps + instance.hover_power_w * hover
 
     violations: list[Violation] = []
-    covered = instance.covers(uav, idx)
-    link_ok = within(legs[:-1], instance.link_radius_m(uav, idx))
-    deadline_ok = within(finish, instance.deadline_s[idx])
-    for k, j in enumerate(route):
-        tid = instance.tasks[j].id
-        if not covered[k]:
-            violations.append(Violation(u.id, tid, "coverage"))
-        if not link_ok[k]:
-            violations.append(Violation(u.id, tid, "link"))
-        if not deadline_ok[k]:
-            violations.append(Violation(u.id, tid, "deadline"))
+    depot_m = instance.depot_distance_m(uav, idx)
+    coverage_m = instance.coverage_m[uav]
+    link_m = np.asarray(instance.link_radius_m(uav, idx), dtype=float).reshape(-1)
+    deadline = instance.deadline_s[idx]
+    covered = within(depot_m, coverage_m)
+    link_ok = within(legs[:-1], link_m)
+    deadline_ok = within(finish, deadline)
+    with np.errstate(invalid="ignore"):  # an impossible radius (-inf) has no amount
+        for k, j in enumerate(route):
+            tid = instance.tasks[j].id
+            if not covered[k]:
+                violations.append(Violation(u.id, tid, "coverage",
+                                            float(depot_m[k] - coverage_m)))
+            if not link_ok[k]:
+                violations.append(Violation(u.id, tid, "link", float(legs[k] - link_m[k])))
+            if not deadline_ok[k]:
+                violations.append(Violation(u.id, tid, "deadline",
+                                            float(finish[k] - deadline[k])))
     if not within(energy, instance.battery_j[uav]):
-        violations.append(Violation(u.id, None, "energy"))
+        violations.append(Violation(u.id, None, "energy",
+                                    float(energy - instance.battery_j[uav])))
     return RouteScore(
         completion, flight, float(energy), tuple(arrival.tolist()), tuple(finish.tolist()),
         tuple(violations),
@@ -120,6 +128,7 @@ def evaluate(
     energy: dict[str, float] = {}
     flight: dict[str, float] = {}
     violations: list[Violation] = []
+    schedule: dict[str, Visit] = {}
     seen: set[int] = set()
     for i, u in enumerate(instance.uavs):
         route = [instance.task_index[t] for t in plan.routes.get(u.id, ())]
@@ -128,6 +137,9 @@ def evaluate(
                 violations.append(Violation(u.id, instance.tasks[j].id, "duplicate"))
             seen.add(j)
         score = score_route(instance, i, route)
+        for j, arrival, finish in zip(route, score.arrival_s, score.finish_s, strict=True):
+            # A task served twice keeps its first visit (the second is a violation).
+            schedule.setdefault(instance.tasks[j].id, Visit(u.id, arrival, finish))
         completion[u.id] = score.completion_s
         energy[u.id] = score.energy_j
         flight[u.id] = score.flight_m
@@ -176,6 +188,7 @@ def evaluate(
         runtime_s=runtime_s,
         allow_drop=allow_drop,
         message=message,
+        schedule={t.id: schedule[t.id] for t in instance.tasks if t.id in schedule},
     )
 
 

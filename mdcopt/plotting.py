@@ -4,6 +4,7 @@ the axes; saving is the caller's business."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import matplotlib
 
@@ -16,13 +17,18 @@ from matplotlib.patches import Circle
 from mdcopt.instance import Instance
 from mdcopt.result import Result
 
+LABEL_MAX_TASKS = 80
+"""Above this many tasks, ``labels=True`` labels only the depots and the violations."""
+
 
 def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
-                coverage: bool = True) -> Axes:
+                coverage: bool = True, labels: bool = True) -> Axes:
     """Route map: tasks, depots, coverage circles and one colour per UAV's route.
 
     Tasks the plan leaves unserved are drawn as open markers; tasks with a violation
-    are ringed in red.
+    are ringed in red. With ``labels``, task ids stand beside their points (up to
+    :data:`LABEL_MAX_TASKS` tasks), depot ids beside the depots, and each ringed task
+    names the constraint it breaks (an energy violation is named at the UAV's depot).
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.0, 6.0))
@@ -48,6 +54,8 @@ def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
             ax.plot(xy[j, 0], xy[j, 1], "o", mfc="none", mec="grey", ms=5)
         if t.id in broken:
             ax.plot(xy[j, 0], xy[j, 1], "o", mfc="none", mec="red", ms=9, mew=1.2)
+    if labels:
+        _label(ax, instance, result)
     lo = min(xy.min(initial=0.0), instance.depot_xy.min(initial=0.0))
     hi = max(xy.max(initial=0.0), instance.depot_xy.max(initial=0.0))
     pad = 0.05 * (hi - lo or 1.0)
@@ -60,8 +68,33 @@ def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
     ax.set_title(f"{result.method}: avg completion {obj}, {len(result.violations)} violations",
                  fontsize=10)
     if instance.m <= 12:
-        ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+        ax.legend(loc="best", fontsize=7, framealpha=0.8)
     return ax
+
+
+def _label(ax: Axes, instance: Instance, result: Result) -> None:
+    """Task and depot ids, and the constraints broken, beside their points."""
+    xy = instance.task_xy
+    text: dict[str, Any] = {"fontsize": 6, "textcoords": "offset points"}
+    if instance.n <= LABEL_MAX_TASKS:
+        for j, t in enumerate(instance.tasks):
+            ax.annotate(t.id, (xy[j, 0], xy[j, 1]), xytext=(3, 3), color="0.25", **text)
+    for u in instance.uavs:
+        ax.annotate(u.id, (u.x, u.y), xytext=(6, -9), fontweight="bold", **text)
+    broken: dict[tuple[float, float], list[str]] = {}
+    for v in result.violations:
+        if v.task is not None:
+            j = instance.task_index[v.task]
+            where = (float(xy[j, 0]), float(xy[j, 1]))
+        elif v.uav is not None:
+            depot = instance.uavs[instance.uav_index[v.uav]]
+            where = (depot.x, depot.y)
+        else:
+            continue
+        broken.setdefault(where, []).append(v.constraint)
+    for where, kinds in broken.items():
+        ax.annotate(", ".join(sorted(set(kinds))), where, xytext=(4, -10), color="red",
+                    **text)
 
 
 def plot_trace(result: Result, ax: Axes | None = None) -> Axes:

@@ -25,23 +25,49 @@ time limit stopped a solver before it found a plan. ``error``: the solver failed
 CONSTRAINT_KINDS = ("coverage", "link", "deadline", "energy", "duplicate")
 
 
-@dataclass(frozen=True)
-class Violation:
-    """One broken constraint: ``constraint`` on ``uav`` (and ``task``, where one)."""
-
-    uav: str | None
-    task: str | None
-    constraint: str
-
-    def to_dict(self) -> dict[str, str | None]:
-        """JSON form."""
-        return {"uav": self.uav, "task": self.task, "constraint": self.constraint}
-
-
 def _finite_or_none(value: float | None) -> float | None:
     if value is None or not math.isfinite(value):
         return None
     return float(value)
+
+
+UNITS = {"coverage": "m", "link": "m", "deadline": "s", "energy": "J", "duplicate": None}
+"""The unit of each constraint's ``amount``."""
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One broken constraint: ``constraint`` on ``uav`` (and ``task``, where one), by
+    ``amount`` in :data:`UNITS` (metres beyond the radius, seconds past the deadline,
+    joules over the battery; None for a duplicate, or where the limit is impossible)."""
+
+    uav: str | None
+    task: str | None
+    constraint: str
+    amount: float | None = None
+
+    @property
+    def unit(self) -> str | None:
+        """The unit of ``amount``."""
+        return UNITS.get(self.constraint)
+
+    def to_dict(self) -> dict[str, str | float | None]:
+        """JSON form."""
+        return {"uav": self.uav, "task": self.task, "constraint": self.constraint,
+                "amount": _finite_or_none(self.amount), "unit": self.unit}
+
+
+@dataclass(frozen=True)
+class Visit:
+    """When a task is served: by ``uav``, from ``arrival_s`` to ``finish_s``."""
+
+    uav: str
+    arrival_s: float
+    finish_s: float
+
+    def to_dict(self) -> dict[str, str | float]:
+        """JSON form."""
+        return {"uav": self.uav, "arrival_s": self.arrival_s, "finish_s": self.finish_s}
 
 
 @dataclass(frozen=True)
@@ -71,6 +97,7 @@ class Result:
     runtime_s: float
     allow_drop: bool = False
     message: str = ""
+    schedule: dict[str, Visit] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -97,6 +124,7 @@ class Result:
             "flight_m": self.flight_m,
             "unserved": self.unserved,
             "violations": [v.to_dict() for v in self.violations],
+            "schedule": {task: visit.to_dict() for task, visit in self.schedule.items()},
             "runtime_s": self.runtime_s,
             "allow_drop": self.allow_drop,
             "message": self.message,

@@ -37,8 +37,11 @@ scaling of the flow loses at most 1e-6 per leg)."""
 
 
 def limit_cap(limit: float | NDArray[np.float64]) -> NDArray[np.float64]:
-    """The largest value that still meets ``limit`` (inf stays inf)."""
-    return limit + LIMIT_RTOL * np.maximum(1.0, np.abs(limit))
+    """The largest value that still meets ``limit`` (an infinite limit stays as it is)."""
+    limit = np.asarray(limit, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(limit), limit + LIMIT_RTOL * np.maximum(1.0, np.abs(limit)),
+                        limit)
 
 
 def within(value: float | NDArray[np.float64], limit: float | NDArray[np.float64]):

@@ -12,7 +12,7 @@ EXAMPLE = Path(__file__).parent.parent / "examples" / "demo.json"
 
 RESULT_KEYS = {"instance", "method", "objective", "status", "objective_s", "avg_completion_s",
                "makespan_s", "total_energy_j", "bound_s", "gap", "routes", "completion_s",
-               "energy_j", "flight_m", "unserved", "violations", "runtime_s"}
+               "energy_j", "flight_m", "unserved", "violations", "runtime_s", "schedule"}
 
 
 def test_help_lists_commands(capsys):
@@ -89,6 +89,8 @@ def test_demo_writes_route_map(tmp_path, capsys):
         assert method in out
         assert json.loads((tmp_path / f"{method}.json").read_text())["method"] == method
     assert (tmp_path / "routes.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "exact_trace.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((tmp_path / "exact.json").read_text())["trace"]
 
 
 def test_solve_exact_json(capsys):
@@ -137,3 +139,28 @@ def test_unknown_pyomo_solver_is_refused_in_one_line(capsys):
     out, err = capsys.readouterr()
     assert out == "" and "Traceback" not in err
     assert err.count("\n") == 1 and "--solver" in err and "no-such-solver" in err
+
+
+def test_evaluate_text_has_routes_and_the_task_table(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"routes": {"U1": ["T1", "T3"], "U2": ["T2"]}}))
+    assert main(["evaluate", str(DATA / "tiny.json"), str(plan), "--tasks"]) == 0
+    out = capsys.readouterr().out
+    assert "U1  depot > T1 > T3 > depot" in out
+    assert "task  UAV  arrival_s  finish_s  deadline_s  slack_s" in out
+
+
+def test_verbose_prints_progress_lines_on_stderr(capsys):
+    assert main(["solve", str(DATA / "golden_1.json"), "--exact", "-v", "--json"]) == 0
+    captured = capsys.readouterr()
+    lines = [x for x in captured.err.splitlines() if x.startswith("exact ")]
+    assert len(lines) >= 3 and "incumbent" in lines[-1] and "bound" in lines[-1]
+    assert lines[-1].split()[3] == "end"
+    json.loads(captured.out)  # stdout stays one JSON document
+    assert main(["solve", str(DATA / "golden_1.json"), "--exact", "--json"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_verbose_is_for_the_exact_solver_only(capsys):
+    assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "-v"]) == 2
+    assert "--verbose" in capsys.readouterr().err

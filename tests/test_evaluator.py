@@ -150,3 +150,49 @@ def test_avg_never_exceeds_makespan(tasks, m, rnd):
         routes[rnd.randrange(m)].append(j)
     r = evaluate(inst, Plan.from_indices(inst, routes))
     assert r.avg_completion_s <= r.makespan_s + 1e-9
+
+
+def amounts(result):
+    return {(v.constraint, v.task): (v.amount, v.unit) for v in result.violations}
+
+
+def test_violation_amounts_are_the_sizes_by_which_each_limit_is_broken():
+    # U1 at (0, 0), 10 m/s, coverage 45 m, link 45 m, battery 1000 J.
+    # T1 (30, 40): 50 m from the depot (5 m beyond coverage), leg 50 m (5 m beyond the
+    # link radius), finish 5 + 2 = 7 s against a deadline of 6 s (1 s late).
+    # T2 (30, 0): leg 40 m, arrival 11, finish 12 s, deadline 20 s: on time.
+    # Energy 87 W x 12 s + 60 W x 3 s = 1224 J: 224 J over the battery.
+    tasks = [Task("T1", 30, 40, 2.0, deadline_s=6.0), Task("T2", 30, 0, 1.0, deadline_s=20.0)]
+    inst = make_instance([Uav("U1", 0, 0, speed_mps=10.0, battery_j=1000.0)], tasks,
+                         coverage_radius_m=45.0, comm_radius_m=45.0)
+    r = evaluate(inst, Plan.from_routes(inst, {"U1": ["T1", "T2"]}))
+    got = amounts(r)
+    assert got[("coverage", "T1")] == (pytest.approx(5.0), "m")
+    assert got[("link", "T1")] == (pytest.approx(5.0), "m")
+    assert got[("deadline", "T1")] == (pytest.approx(1.0), "s")
+    assert got[("energy", None)] == (pytest.approx(224.0), "J")
+    assert ("deadline", "T2") not in got
+    doc = r.to_dict()["violations"]
+    assert {"uav", "task", "constraint", "amount", "unit"} == set(doc[0])
+
+
+def test_duplicate_has_no_amount_and_an_impossible_link_no_finite_one():
+    inst = make_instance([(0, 0)], [(30, 40, 2.0)], sinr_threshold_db=300.0)
+    r = evaluate(inst, Plan.from_routes(inst, {"U1": ["T1", "T1"]}))
+    by_kind = {v.constraint: v for v in r.violations}
+    assert by_kind["duplicate"].amount is None and by_kind["duplicate"].unit is None
+    link = by_kind["link"].to_dict()
+    assert link["amount"] is None and link["unit"] == "m"
+
+
+def test_schedule_gives_each_task_its_uav_arrival_and_finish(two_task_instance):
+    # As in test_hand_computed_route: T1 arrival 5, finish 7; T2 arrival 11, finish 12.
+    plan = Plan.from_routes(two_task_instance, {"U1": ["T1", "T2"]})
+    doc = evaluate(two_task_instance, plan).to_dict()["schedule"]
+    assert doc == {"T1": {"uav": "U1", "arrival_s": pytest.approx(5.0),
+                          "finish_s": pytest.approx(7.0)},
+                   "T2": {"uav": "U1", "arrival_s": pytest.approx(11.0),
+                          "finish_s": pytest.approx(12.0)}}
+    partial = evaluate(two_task_instance, Plan.from_routes(two_task_instance, {"U2": ["T2"]}),
+                       allow_drop=True)
+    assert list(partial.schedule) == ["T2"] and partial.schedule["T2"].uav == "U2"

@@ -52,11 +52,21 @@ def stop_on_interrupt(highs: Any, budget: TimeBudget) -> None:
             callback.subscribe(poll)
 
 
-def solve_appsi(opt: Any, model: Any, budget: TimeBudget) -> Any:
-    """Solve ``model`` with the persistent appsi HiGHS ``opt`` within what is left of
-    ``budget`` (never a zero or negative limit: :class:`TimeUp` instead); the first
-    solve of an instance hooks up the interrupt callbacks."""
-    opt.config.time_limit = budget.call_limit_s()
+def run_time_limit_s(highs: Any, seconds: float, mip: bool) -> float:
+    """HiGHS's ``time_limit`` for a run that may take ``seconds``. HiGHS 1.16 measures a
+    MIP against the time of its run, but an LP against the run time its object has
+    accumulated over every run (measured: after a 33 s MIP, LP re-solves with 22 s left
+    stopped at once, "time limit"), so an LP's limit adds that time."""
+    if mip or highs is None:
+        return seconds
+    return seconds + float(highs.getRunTime())
+
+
+def solve_appsi(opt: Any, model: Any, budget: TimeBudget, mip: bool) -> Any:
+    """Solve ``model`` (``mip``: with integer variables) with the persistent appsi
+    HiGHS ``opt`` within what is left of ``budget`` (never a zero or negative limit:
+    :class:`TimeUp` instead); the first solve of an instance hooks up the interrupt
+    callbacks."""
     highs = getattr(opt, "_solver_model", None)
     if highs is None or getattr(opt, "_mdcopt_watched", None) is not highs:
         opt.set_instance(model)
@@ -64,6 +74,7 @@ def solve_appsi(opt: Any, model: Any, budget: TimeBudget) -> Any:
         if highs is not None:
             stop_on_interrupt(highs, budget)
         opt._mdcopt_watched = highs
+    opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
     # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
     with LoggingIntercept(level=logging.WARNING):
         return opt.solve(model)

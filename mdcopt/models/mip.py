@@ -73,7 +73,7 @@ def run_mip(model: pyo.ConcreteModel, solver: str, budget: TimeBudget, warm: boo
 def _run_highs(model: pyo.ConcreteModel, budget: TimeBudget, warm: bool) -> MipStatus:
     opt = exact_highs()
     opt.config.warmstart = warm
-    res = solve_appsi(opt, model, budget)
+    res = solve_appsi(opt, model, budget, mip=True)
     found = res.best_feasible_objective is not None
     if found:
         res.solution_loader.load_vars()

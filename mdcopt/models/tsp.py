@@ -112,7 +112,7 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, flo
     bound = 0.0
     while True:
         try:
-            res = solve_appsi(opt, model, budget)
+            res = solve_appsi(opt, model, budget, mip=True)
         except TimeUp:
             return None, bound, False
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):

@@ -7,6 +7,11 @@ component away. Here a maritime authority limits every UAV to at most three task
 sortie (say, for its storage); we add ``max_three_tasks[k]`` and re-solve (the unconstrained
 optimum gives one UAV four tasks, so the rule binds). The optimum can
 only get worse (or stay), and the evaluator confirms the new plan.
+
+The modified model can go to any other solver as a file: ``export_model`` writes the
+stock models (``mdcopt export``); for one of your own, Pyomo writes it, and with
+``symbolic_solver_labels`` the names stay readable (``max_three_tasks(1)``). Here it is
+written to ``max_three_tasks.lp`` in a temporary folder and read back by HiGHS.
 """
 
 from __future__ import annotations
@@ -47,8 +52,29 @@ def main() -> dict[str, float]:
     scored = evaluate(instance, Plan.from_indices(instance, routes))
     print(f"optimum before: {before:.3f} s; with at most three tasks per UAV: {after:.3f} s")
     print("routes:", scored.routes, "status:", scored.status)
+    exported = export_and_resolve(model)
+    print(f"exported to LP and solved by HiGHS from the file: {exported:.3f} s")
     return {"before": before, "after": after, "evaluated": float(scored.avg_completion_s or 0),
-            "longest_route": float(max(len(r) for r in routes))}
+            "longest_route": float(max(len(r) for r in routes)), "exported": exported}
+
+
+def export_and_resolve(model: pyo.ConcreteModel) -> float:
+    """Write the model as an LP file with readable names; solve the file with HiGHS."""
+    import tempfile
+    from pathlib import Path
+
+    import highspy
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "max_three_tasks.lp"
+        model.write(str(path), io_options={"symbolic_solver_labels": True})
+        assert "max_three_tasks(1)" in path.read_text()
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("mip_rel_gap", 0.0)
+        h.readModel(str(path))
+        h.run()
+        return float(h.getInfo().objective_function_value)
 
 
 if __name__ == "__main__":

@@ -4,9 +4,16 @@ Run: python paper/examples/solve_by_hand.py
 
 Two UAVs at the ends of a 1 km coast serve six tasks. We build the compact MILP
 (`build_compact_model`), solve it with HiGHS through Pyomo, and read the solution the
-way one reads any Pyomo model: which legs x[k, a, b] are 1, what the finish times
-t[k, j] are, and the objective. The evaluator then re-scores the plan: its number,
-not the solver's, is the one to report.
+way one reads any Pyomo model: which legs x[k, a, b] are 1, what the time variables
+t[k, j] hold, and the objective. The evaluator then re-scores the plan: its numbers,
+not the solver's, are the ones to report.
+
+A lesson in the output: the model's t[k, j] are *not* the finish times. The rows
+``time_first`` and ``time_chain`` only say t[k, b] >= t[k, a] + leg + transmission
+when k flies a -> b (big-M rows, Miller-Tucker-Zemlin style); nothing pushes t down,
+because the objective is written in the legs, not in t. Any value between the real
+finish time and the deadline (or the big-M) satisfies the model, and the solver may
+return any of them. The real times come from the route, which the evaluator follows.
 """
 
 from __future__ import annotations
@@ -42,16 +49,25 @@ def main() -> dict[str, object]:
     results = solver.solve(model)
     print("termination:", results.termination_condition)
     print(f"objective (mean completion time): {pyo.value(model.objective):.3f} s")
+    plan = Plan.from_indices(instance, read_plan(model))
+    scored = evaluate(instance, plan)
+    model_t: dict[str, float] = {}
     for k in model.K:
         legs = [(a, b) for (kk, a, b) in model.A if kk == k and model.x[kk, a, b].value > 0.5]
         print(f"UAV {instance.uavs[k - 1].id}: legs {legs}")
         for j in model.J:
             if model.y[k, j].value > 0.5:
-                print(f"  {instance.tasks[j - 1].id} finishes at t = {model.t[k, j].value:.2f} s")
-    plan = Plan.from_indices(instance, read_plan(model))
-    scored = evaluate(instance, plan)
+                task = instance.tasks[j - 1].id
+                model_t[task] = float(model.t[k, j].value)
+                real = scored.schedule[task].finish_s
+                print(f"  {task} finishes at t = {real:.2f} s (evaluator); the model's "
+                      f"t[{k}, {j}] = {model_t[task]:.2f} s")
+    print("The model's t are lower-bounded only (big-M rows), so they may exceed the real "
+          "finish times; report the evaluator's.")
     print("evaluator:", scored.status, f"{scored.avg_completion_s:.3f} s", scored.routes)
-    return {"solver_objective": pyo.value(model.objective), "result": scored}
+    return {"solver_objective": pyo.value(model.objective), "result": scored,
+            "model_t": model_t,
+            "finish_s": {t: v.finish_s for t, v in scored.schedule.items()}}
 
 
 if __name__ == "__main__":

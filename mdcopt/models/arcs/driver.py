@@ -9,9 +9,10 @@ for the improving solutions HiGHS reported on the way
    (separated exactly by max-flow): a bound for all branches, so the reported bound is
    never the trivial one once the root is solved.
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
-   branch for ``makespan`` (:func:`route_branches`). Each round takes the open branch
-   with the lowest bound, solves its LP with the connectivity cuts, then its integer
-   model, and adds the cuts its integer solutions break. A branch closes when its bound
+   branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
+   connectivity cuts; then each round takes the open branch with the lowest bound,
+   solves its LP again (with the cuts added since), then its integer model, and adds
+   the cuts its integer solutions break. A branch closes when its bound
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
    (then that optimum is a plan). Every model solved is a relaxation of its branch, so
    the bound is max(root bound, least bound over the branches).
@@ -68,6 +69,7 @@ class Branch:
     bound_s: float = -math.inf
     closed: bool = False
     failures: int = 0
+    lp_solved: bool = False  # its LP has been solved once (with the cuts of then)
 
     @property
     def given_up(self) -> bool:
@@ -114,7 +116,8 @@ class ArcLoop:
         return self.ctx.routes is not None and proves(branch.bound_s, self.ctx.value_s)
 
     # ----- LPs --------------------------------------------------------------------------
-    def _relax(self, relaxed: bool) -> None:
+    def set_relaxed(self, relaxed: bool) -> None:
+        """Leg variables in [0, 1] (``relaxed``) or binary."""
         domain = pyo.UnitInterval if relaxed else pyo.Binary
         for var in self.model.x.values():
             var.domain = domain
@@ -124,11 +127,11 @@ class ArcLoop:
         connectivity cut; returns its bound (inf: infeasible; None: stopped early)."""
         self.model.routes_min.set_value(fewest)
         self.model.routes_max.set_value(most)
-        self._relax(True)
+        self.set_relaxed(True)
         self.opt.config.warmstart = False
         value = None
         for _ in range(LP_CUT_ROUNDS):
-            res = solve_appsi(self.opt, self.model, self.ctx.budget)
+            res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=False)
             if res.termination_condition == TerminationCondition.infeasible:
                 return math.inf
             if res.termination_condition != TerminationCondition.optimal:
@@ -166,21 +169,25 @@ class ArcLoop:
         open_ = [b for b in self.branches if not b.closed and not b.given_up]
         if not open_:
             return False
-        branch = min(open_, key=lambda b: (b.bound_s, b.fewest))
+        # Every branch's LP first (cheap next to an integer solve, and each lifts the
+        # bound of its branch above the root's), then the lowest branch's integer model.
+        fresh = [b for b in open_ if not b.lp_solved]
+        branch = fresh[0] if fresh else min(open_, key=lambda b: (b.bound_s, b.fewest))
         value = self.lp_with_cuts(branch.fewest, branch.most)
         if value is None:
             branch.failures += 1
             return True
+        branch.lp_solved = True
         branch.bound_s = max(branch.bound_s, value)
         if math.isinf(value):
             branch.closed = True
         self._report_bound("arc branch LP")
-        if not branch.closed and not self._reached(branch):
+        if not fresh and not branch.closed and not self._reached(branch):
             self._integer(branch)
         return True
 
     def _integer(self, branch: Branch) -> None:
-        self._relax(False)
+        self.set_relaxed(False)
         incumbent = self.ctx.routes
         fits = None if incumbent is None else sum(1 for r in incumbent if r)
         if incumbent is not None and fits is not None and branch.fewest <= fits <= branch.most:
@@ -189,7 +196,7 @@ class ArcLoop:
         if self.found is None:
             self.found = ImprovingSolutions(self.opt, [self.model.x[arc] for arc in self.arcs])
         self.found.take()
-        res = solve_appsi(self.opt, self.model, self.ctx.budget)
+        res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from pyomo.common.tee import capture_output
 
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.highs import HIGHS, HIGHS_EXACT_OPTIONS, stop_on_interrupt
+from mdcopt.models.highs import HIGHS, HIGHS_EXACT_OPTIONS, run_time_limit_s, stop_on_interrupt
 from mdcopt.models.mip import MipStatus, run_mip
 from mdcopt.models.routes.labeling import Route
 from mdcopt.result import Objective
@@ -110,7 +110,8 @@ class MasterLP:
         TimeUp
             If the budget ran out before or during the solve.
         """
-        self.h.setOptionValue("time_limit", self.budget.call_limit_s())
+        self.h.setOptionValue("time_limit", run_time_limit_s(self.h, self.budget.call_limit_s(),
+                                                            mip=False))
         self.h.run()
         self.budget.check()
         status = self.h.getModelStatus()
