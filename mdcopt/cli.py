@@ -7,6 +7,7 @@ status 2; never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,12 +18,13 @@ from mdcopt.evaluator import evaluate
 from mdcopt.generator import AUTO, DISTRIBUTIONS, TAKEOFFS, ScenarioConfig, generate
 from mdcopt.instance import Channel, ConstantEnergy, Instance, RotaryWingEnergy
 from mdcopt.models.exact import MODELS
+from mdcopt.outputs import check_output_dir, check_output_file, write_text_atomic
 from mdcopt.physics import wavelength_m
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import OBJECTIVES, Result
-from mdcopt.tables import format_instance, format_result
+from mdcopt.tables import format_instance, format_result, safe
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 0, 1, 2, 130, 141
 
 
 def _number_or(keywords: tuple[str, ...]):
@@ -183,8 +185,9 @@ def _parser() -> argparse.ArgumentParser:
 def _config(args: argparse.Namespace) -> ScenarioConfig:
     energy = (ConstantEnergy(args.fly_power_w, args.hover_power_w)
               if args.energy == "constant" else RotaryWingEnergy())
-    if args.carrier_hz <= 0:
-        raise InputError(f"must be > 0, got {args.carrier_hz}", "--carrier-hz")
+    if not 1.0 <= args.carrier_hz <= 1e15:
+        raise InputError(f"must be between 1 Hz and 1e15 Hz, got {args.carrier_hz}",
+                         "--carrier-hz")
     try:
         channel = Channel(wavelength_m(args.carrier_hz), args.antenna_gain, args.noise_w,
                           args.interference_w, args.gain_form)
@@ -207,23 +210,36 @@ def _print_result(result: Result, instance: Instance, args: argparse.Namespace) 
         print(format_result(result, instance, full=args.full, tasks=args.tasks))
 
 
+GENERATED_FIELDS = {"x": "--area-m", "y": "--area-m", "transmission_s": "--hover",
+                    "wavelength_m": "--carrier-hz", "deadline_s": "--deadline-slack",
+                    "deadline_slack": "--deadline-slack", "energy": "--energy"}
+"""The generate option behind a field of the generated instance, where names differ."""
+
+
+def generate_option(field: str | None) -> str:
+    """The ``mdcopt generate`` option an error about ``field`` is about."""
+    if not field:
+        return "--seed"
+    if field.startswith("--"):
+        return field
+    leaf = field.rsplit(".", 1)[-1]
+    return GENERATED_FIELDS.get(leaf, "--" + leaf.replace("_", "-"))
+
+
 def _cmd_generate(args: argparse.Namespace) -> int:
+    if args.output != "-":
+        check_output_file(args.output)
     try:
         config = _config(args)
         instance = generate(args.seed, config, args.name)
     except InputError as exc:
-        field = exc.field if (exc.field or "").startswith("--") else \
-            "--" + (exc.field or "").replace("_", "-")
-        raise InputError(exc.message, field, "generate") from None
+        raise InputError(exc.message, generate_option(exc.field), "generate") from None
     text = io.dumps(io.instance_to_dict(instance))
     if args.output == "-":
         sys.stdout.write(text)
     else:
-        try:
-            Path(args.output).write_text(text, encoding="utf-8")
-        except OSError as exc:
-            raise InputError(f"cannot write: {exc.strerror}", source=args.output) from None
-        print(f"wrote {args.output}: {instance.name}", file=sys.stderr)
+        write_text_atomic(args.output, text)
+        print(f"wrote {args.output}: {safe(instance.name)}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -262,6 +278,8 @@ FLAGS = {"time_limit_s": "--time-limit", "allow_drop": "--allow-drop"}
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
+    if args.output:
+        check_output_file(args.output, inputs=[args.instance])
     instance = io.read_instance(args.instance)
     method = "exact" if args.exact else args.method
     if args.strict:
@@ -273,10 +291,16 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     except OptionError as exc:
         flag = FLAGS.get(exc.field or "", f"--{(exc.field or '').replace('_', '-')}")
         raise InputError(exc.message, flag, "solve") from None
+    status = EXIT_INTERRUPTED if result.extra.get("exact", {}).get("interrupted") else EXIT_OK
     if args.output:
-        io.write_json(args.output, result.to_dict())
+        try:
+            io.write_json(args.output, result.to_dict())
+        except InputError:
+            # The result is not lost: it goes to stdout, whatever was asked for.
+            sys.stdout.write(io.result_to_json(result))
+            raise
     _print_result(result, instance, args)
-    return EXIT_INTERRUPTED if result.extra.get("exact", {}).get("interrupted") else EXIT_OK
+    return status
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -309,7 +333,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         config = SweepConfig.quick(**overrides)
     else:
         config = SweepConfig(**{k: v for k, v in overrides.items() if v is not None})
-    out = Path(args.out)
+    out = check_output_dir(args.out, () if args.no_report else ("figures",))
     written = sweep(out, config)
     print(f"{written} runs written to {out / 'results.csv'}", file=sys.stderr)
     if not args.no_report:
@@ -320,20 +344,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from mdcopt.experiments.report import report
 
-    print(report(Path(args.directory)))
+    print(report(check_output_dir(args.directory, ("figures",))))
     return EXIT_OK
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
     from mdcopt.models.export import export_model
 
+    check_output_file(args.output, inputs=[args.instance])
     instance = io.read_instance(args.instance)
     suffix = Path(args.output).suffix.lower().lstrip(".")
     fmt = args.format or (suffix if suffix in ("lp", "mps") else "lp")
-    try:
-        comment = export_model(instance, args.model, args.objective, fmt, args.output)
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror}", source=args.output) from None
+    comment = export_model(instance, args.model, args.objective, fmt, args.output)
     print(f"wrote {args.output}: {comment.splitlines()[0]}", file=sys.stderr)
     return EXIT_OK
 
@@ -341,7 +363,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from mdcopt.demo import run_demo
 
-    return run_demo(args.instance, Path(args.out))
+    return run_demo(args.instance, check_output_dir(args.out))
 
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
@@ -367,6 +389,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("mdcopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader went away (`mdcopt ... | head`): stop quietly, and keep Python
+        # from complaining again when it flushes stdout at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

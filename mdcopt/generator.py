@@ -45,6 +45,11 @@ TAKEOFFS = ("center", "corners", "edge")
 DISTRIBUTIONS = ("random", "uniform", "clustered")
 HOVERS = ("none", "0-5", "10-30")
 AUTO = "auto"
+MAX_TASKS = 2_000_000
+"""The most tasks a generated scenario may have (about 100 MB of JSON)."""
+MAX_UAVS = 100_000
+"""The most UAVs a generated scenario may have."""
+MAX_SEED = 2**63 - 1
 
 
 def parse_range(text: str, name: str) -> tuple[float, float]:
@@ -84,10 +89,10 @@ class ScenarioConfig:
     energy: EnergyModel = field(default_factory=ConstantEnergy)
 
     def __post_init__(self) -> None:
-        if self.tasks < 0:
-            raise InputError(f"must be >= 0, got {self.tasks}", "tasks")
-        if self.uavs < 1:
-            raise InputError(f"must be >= 1, got {self.uavs}", "uavs")
+        if not 0 <= self.tasks <= MAX_TASKS:
+            raise InputError(f"must be 0-{MAX_TASKS:,}, got {self.tasks}", "tasks")
+        if not 1 <= self.uavs <= MAX_UAVS:
+            raise InputError(f"must be 1-{MAX_UAVS:,}, got {self.uavs}", "uavs")
         if self.takeoff not in TAKEOFFS:
             raise InputError(f"must be one of {', '.join(TAKEOFFS)}", "takeoff")
         if self.distribution not in DISTRIBUTIONS:
@@ -95,11 +100,17 @@ class ScenarioConfig:
         parse_range(self.hover, "hover")
         if self.deadline_slack != "none":
             parse_range(self.deadline_slack, "deadline_slack")
-        if self.battery_margin < 1.0:
-            raise InputError(f"must be >= 1, got {self.battery_margin}", "battery_margin")
+        if not 1.0 <= self.battery_margin <= 1e6:
+            raise InputError(f"must be between 1 and 1e6, got {self.battery_margin}",
+                             "battery_margin")
         for name in ("area_m", "speed_mps", "tx_power_w"):
             if not getattr(self, name) > 0:
                 raise InputError(f"must be > 0, got {getattr(self, name)}", name)
+        if not self.area_m <= 1e7:  # (NaN fails too) tasks stay within the coordinate range
+            raise InputError(f"must be at most 1e7 m, got {self.area_m}", "area_m")
+        for name, text in (("hover", self.hover), ("deadline_slack", self.deadline_slack)):
+            if text != "none" and parse_range(text, name)[1] > 1e6:
+                raise InputError(f"HI must be at most 1e6, got {text!r}", name)
 
 
 def takeoff_points(takeoff: str, uavs: int, area_m: float) -> np.ndarray:
@@ -237,6 +248,8 @@ def generate(seed: int, config: ScenarioConfig | None = None, name: str | None =
     Instance
         A scenario with at least one feasible plan (see the module docstring).
     """
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"must be a whole number 0-{MAX_SEED}, got {seed!r}", "seed")
     cfg = config or ScenarioConfig()
     rng = np.random.default_rng(seed)
     L, n, m = cfg.area_m, cfg.tasks, cfg.uavs

@@ -33,18 +33,46 @@ def _check_finite(value: float, name: str) -> None:
         raise InputError(f"must be a number, got {value!r}", name)
     if not math.isfinite(value):
         raise InputError(f"must be a finite number, got {value!r}", name)
+    if name in RANGES:
+        _check_range(value, name)
 
 
 def _check_positive(value: float, name: str) -> None:
-    _check_finite(value, name)
-    if value <= 0:
+    if isinstance(value, int | float) and not isinstance(value, bool) and value <= 0:
         raise InputError(f"must be > 0, got {value!r}", name)
+    _check_finite(value, name)
 
 
 def _check_nonnegative(value: float, name: str) -> None:
-    _check_finite(value, name)
-    if value < 0:
+    if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
         raise InputError(f"must be >= 0, got {value!r}", name)
+    _check_finite(value, name)
+
+
+RANGES: dict[str, tuple[float, float]] = {
+    "x": (-1e7, 1e7), "y": (-1e7, 1e7),  # 10,000 km either way of the origin
+    "altitude_m": (0.0, 1e5), "speed_mps": (1e-3, 1e4), "battery_j": (0.0, 1e15),
+    "coverage_radius_m": (0.0, 1e8), "comm_radius_m": (0.0, 1e8),
+    "transmission_s": (0.0, 1e8), "deadline_s": (0.0, 1e10), "tx_power_w": (0.0, 1e6),
+    "sinr_threshold_db": (-300.0, 300.0),
+    "wavelength_m": (1e-6, 1e6), "antenna_gain": (0.0, 1e9), "noise_w": (0.0, 1.0),
+    "interference_w": (0.0, 1.0),
+    "fly_power_w": (0.0, 1e7), "hover_power_w": (0.0, 1e7),
+    "blade_profile_power_w": (0.0, 1e7), "induced_power_w": (0.0, 1e7),
+    "tip_speed_mps": (1e-2, 1e4), "mean_induced_velocity_mps": (1e-3, 1e3),
+    "fuselage_drag_ratio": (0.0, 1e3), "air_density_kgpm3": (0.0, 1e3),
+    "rotor_solidity": (0.0, 10.0), "rotor_disc_area_m2": (0.0, 1e4),
+}
+"""The physical range of every number of an instance (a value outside is refused,
+naming the field): wide enough for any real scenario, narrow enough that every
+figure derived from them (distances, times, energies, powers) stays finite."""
+
+
+def _check_range(value: float, name: str) -> None:
+    lo, hi = RANGES[name]
+    if not lo <= value <= hi:
+        raise InputError(f"must be between {lo:g} and {hi:g} (the physical range mdcopt "
+                         f"takes), got {value!r}", name)
 
 
 def _check_id(value: str, name: str = "id") -> None:
@@ -261,6 +289,14 @@ class Instance:
             _check_positive(self.comm_radius_m, "comm_radius_m")
         if self.sinr_threshold_db is not None:
             _check_finite(self.sinr_threshold_db, "sinr_threshold_db")
+        fly = [self.energy.fly_power_at_w(u.speed_mps) for u in self.uavs]
+        hover = self.energy.hover_power_at_w()
+        for k, power in enumerate(fly):
+            if not (math.isfinite(power) and 0 <= power <= RANGES["fly_power_w"][1]):
+                raise InputError(f"gives a fly power of {power!r} W at uavs[{k}].speed_mps = "
+                                 f"{self.uavs[k].speed_mps}: outside 0-1e7 W", "energy")
+        if not (math.isfinite(hover) and 0 <= hover <= RANGES["hover_power_w"][1]):
+            raise InputError(f"gives a hover power of {hover!r} W: outside 0-1e7 W", "energy")
 
     # ----- sizes and index maps -------------------------------------------------
     @property

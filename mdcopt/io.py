@@ -11,6 +11,8 @@ from __future__ import annotations
 import difflib
 import json
 import math
+import os
+import stat
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,7 @@ from mdcopt.instance import (
     Task,
     Uav,
 )
+from mdcopt.outputs import write_text_atomic
 from mdcopt.physics import wavelength_m
 from mdcopt.plan import Plan
 from mdcopt.result import Result
@@ -50,29 +53,49 @@ def _nonfinite(name: str) -> float:
     return float(name.replace("Infinity", "inf"))
 
 
-def _pairs_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+class _Object(dict):
+    """A decoded JSON object that remembers its first duplicate key (the error names
+    its path when the object is read, where the path is known)."""
+
+    duplicate: str | None = None
+
+
+def _pairs_keeping_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out = _Object()
     for key, value in pairs:
-        if key in out:
-            raise InputError("duplicate key", key)
+        if key in out and out.duplicate is None:
+            out.duplicate = key
         out[key] = value
     return out
+
+
+def _parse_int(text: str) -> int | float:
+    # A number of hundreds of digits becomes inf (named by the field checks), not an
+    # OverflowError or Python's digit limit.
+    return int(text) if len(text) <= 18 else float(text)
 
 
 def load_json(text: str) -> Any:
     """Parse JSON text; duplicate keys are an error, NaN/Infinity reach the field checks."""
     try:
-        return json.loads(
-            text, parse_constant=_nonfinite, object_pairs_hook=_pairs_without_duplicates
-        )
+        doc = json.loads(text, parse_constant=_nonfinite, parse_int=_parse_int,
+                         object_pairs_hook=_pairs_keeping_duplicates)
     except json.JSONDecodeError as exc:
         raise InputError(
-            f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+            f"not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply") from None
+    if isinstance(doc, _Object) and doc.duplicate is not None:
+        raise InputError("duplicate key", doc.duplicate)
+    return doc
 
 
 def _obj(value: Any, path: str) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise InputError(f"must be an object, got {type(value).__name__}", path or None)
+    duplicate = getattr(value, "duplicate", None)
+    if duplicate is not None:
+        raise InputError("duplicate key", f"{path}.{duplicate}" if path else duplicate)
     return value
 
 
@@ -301,12 +324,56 @@ def parse_plan(text: str, instance: Instance) -> Plan:
 
 
 # ----- files ---------------------------------------------------------------------------
-def _read_text(path: str | Path) -> str:
+MAX_INPUT_BYTES = 1 << 30
+"""The largest input file read (1 GiB); the environment variable MDCOPT_MAX_INPUT_BYTES
+sets another limit."""
+
+
+def max_input_bytes() -> int:
+    """The input size limit in force."""
+    value = os.environ.get("MDCOPT_MAX_INPUT_BYTES")
+    if value is None:
+        return MAX_INPUT_BYTES
     try:
-        return Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise InputError(f"cannot read: {reason}", source=str(path)) from None
+        return max(0, int(value))
+    except ValueError:
+        raise InputError(f"must be a whole number of bytes, got {value!r}",
+                         "MDCOPT_MAX_INPUT_BYTES", "environment") from None
+
+
+def read_input_text(path: str | Path) -> str:
+    """The text of a regular file no larger than :func:`max_input_bytes` (a device, a
+    FIFO or a folder is refused before anything is read).
+
+    Raises
+    ------
+    InputError
+        Naming the file and what is wrong.
+    """
+    source = str(path)
+    limit = max_input_bytes()
+    try:
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            raise InputError("is not a regular file", source=source)
+        if info.st_size > limit:
+            raise InputError(f"is {info.st_size:,} bytes, more than the limit of {limit:,} "
+                             "(set MDCOPT_MAX_INPUT_BYTES to raise it)", source=source)
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", source=source) from None
+    if len(data) > limit:
+        raise InputError(f"grew past the limit of {limit:,} bytes while read", source=source)
+    try:
+        return data.decode("utf-8-sig" if data.startswith(b"\xef\xbb\xbf") else "utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read: not UTF-8 text (byte {exc.start})",
+                         source=source) from None
+
+
+def _read_text(path: str | Path) -> str:
+    return read_input_text(path)
 
 
 def read_instance(path: str | Path) -> Instance:
@@ -328,8 +395,8 @@ def read_plan(path: str | Path, instance: Instance) -> Plan:
 
 
 def write_json(path: str | Path, doc: Any) -> None:
-    """Write a document with :func:`dumps`."""
-    Path(path).write_text(dumps(doc), encoding="utf-8")
+    """Write a document with :func:`dumps`, through a temporary file and a rename."""
+    write_text_atomic(path, dumps(doc))
 
 
 def result_to_json(result: Result) -> str:

@@ -12,6 +12,8 @@ OBJECTIVES: tuple[Objective, ...] = ("avg", "makespan")
 Status = Literal[
     "optimal", "feasible", "violated", "incomplete", "infeasible", "no_solution", "error"
 ]
+STATUSES: tuple[Status, ...] = ("optimal", "feasible", "violated", "incomplete", "infeasible",
+                                "no_solution", "error")
 """Result statuses.
 
 ``optimal``: proven (bound equals objective within 1e-9 relative). ``feasible``: a plan

@@ -34,7 +34,7 @@ EXPECTED_FIELD = {
     "nan_coordinate.json": "tasks[0].x",
     "infinite_deadline.json": "tasks[0].deadline_s",
     "malformed.json": "not valid JSON",
-    "duplicate_key.json": "'x'",
+    "duplicate_key.json": "'uavs[1].x'",
     "not_an_object.json": "must be an object",
     "plan_unknown_task.json": "routes.U1[1]",
     "plan_unknown_uav.json": "routes.U7",

@@ -131,12 +131,34 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     return [_row(job, r, instance.n, instance.m, best) for r in results]
 
 
+DASK_CONNECT_TIMEOUT_S = 5.0
+"""How long a sweep waits for a Dask scheduler address to answer."""
+
+
+def die_with_parent() -> None:
+    """Worker initializer: on Linux, ask the kernel to end this process when its parent
+    dies (a killed sweep must not leave solvers running at 100 % CPU)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
+    except OSError:
+        return
+    if os.getppid() == 1:  # the parent died before the request: go now
+        os._exit(1)
+
+
 @contextmanager
 def _executor(config: SweepConfig) -> Iterator[tuple[Callable[[Job], Any],
                                                      Callable[[list[Any]], Iterator[Any]]]]:
     """(submit, as_completed) of a process pool or a Dask cluster."""
     if config.dask is None:
-        pool = ProcessPoolExecutor(max_workers=config.workers, mp_context=get_context("spawn"))
+        pool = ProcessPoolExecutor(max_workers=config.workers, mp_context=get_context("spawn"),
+                                   initializer=die_with_parent)
         try:
             yield (lambda job: pool.submit(run_job, job)), as_completed
         finally:
@@ -151,13 +173,69 @@ def _executor(config: SweepConfig) -> Iterator[tuple[Callable[[Job], Any],
                                dashboard_address=None)
         client = Client(cluster)
     else:
-        client = Client(config.dask)
+        try:
+            client = Client(config.dask, timeout=DASK_CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            from mdcopt.errors import InputError
+
+            raise InputError(f"cannot reach the Dask scheduler at {config.dask!r} within "
+                             f"{DASK_CONNECT_TIMEOUT_S:.0f} s ({type(exc).__name__})",
+                             "--dask") from None
     try:
         yield (lambda job: client.submit(run_job, job, pure=False)), dask_completed
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+RUN_FILE = "run.json"
+"""The configuration of a run, beside its results.csv; a resume must match it."""
+
+MATCHED = ("tasks", "time_limit_s", "ortools_s")
+"""What a resume must share with the rows already there (seeds, methods and the gap
+curve may grow)."""
+
+
+def write_run_config(out: Path, config: SweepConfig) -> None:
+    """Record what the run's rows are made with."""
+    from mdcopt import __version__
+    from mdcopt.io import dumps
+    from mdcopt.outputs import write_text_atomic
+
+    doc = {"tasks": config.tasks, "time_limit_s": config.time_limit_s,
+           "ortools_s": config.ortools_s, "seeds": config.seeds,
+           "methods": list(config.methods), "gap_curve": config.gap_curve,
+           "mdcopt_version": __version__}
+    write_text_atomic(out / RUN_FILE, dumps(doc))
+
+
+def check_resume(out: Path, config: SweepConfig, done: list[dict[str, str]]) -> None:
+    """Refuse a resume whose configuration differs from the rows' (naming the
+    difference): their run.json, or, for a run without one, the rows' n."""
+    from mdcopt.errors import InputError
+    from mdcopt.io import load_json, read_input_text
+
+    if not done:
+        return
+    record = out / RUN_FILE
+    if record.exists():
+        try:
+            doc = load_json(read_input_text(record))
+        except InputError as exc:
+            raise exc.with_source(str(record)) from None
+        for key in MATCHED:
+            if not isinstance(doc, dict) or doc.get(key) != getattr(config, key):
+                had = doc.get(key) if isinstance(doc, dict) else None
+                raise InputError(f"the rows were made with {key} = {had}, this resume asks for "
+                                 f"{getattr(config, key)}; use the same options or another "
+                                 "--out", source=str(record))
+        return
+    paper = {(c.family, c.cell) for c in CELLS}
+    sizes = {int(r["n"]) for r in done if (r["family"], r["cell"]) in paper}
+    if sizes and sizes != {config.tasks}:
+        raise InputError(f"the rows have n = {sorted(sizes)}, this resume asks for "
+                         f"--tasks {config.tasks}", source=str(out / "results.csv"))
 
 
 def sweep(out: Path, config: SweepConfig, progress: bool | None = None) -> int:
@@ -167,13 +245,15 @@ def sweep(out: Path, config: SweepConfig, progress: bool | None = None) -> int:
     overwritten); with it, finished (family, cell, seed, method) rows are kept and
     skipped.
     """
+    from mdcopt.errors import InputError
+
     out.mkdir(parents=True, exist_ok=True)
     path = out / "results.csv"
     done = read_rows(path)
     if done and not config.resume:
-        from mdcopt.errors import InputError
-
         raise InputError("exists; pass --resume to complete it", source=str(path))
+    check_resume(out, config, done)
+    write_run_config(out, config)
     jobs = plan_jobs(config, done)
     finished = {key_of(r) for r in done}
     writer = ResultsWriter(path)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import math
 import re
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from pyomo.common.tee import capture_output
 from mdcopt.errors import OptionError
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeUp
+from mdcopt.outputs import write_text_atomic
 from mdcopt.result import Objective
 
 FORMATS = ("lp", "mps")
@@ -120,16 +122,14 @@ def write_model(model: pyo.ConcreteModel, namer: _Namer, path: Path, fmt: str,
         row = opt._pyomo_con_to_solver_con_map.get(con)
         if row is not None:
             highs.passRowName(int(row), unique(_sanitise(namer.name(con), fmt)))
-    target = path.with_suffix(f".{fmt}") if path.suffix.lower() != f".{fmt}" else path
-    with capture_output(capture_fd=True):  # HiGHS says "Writing the model to ..."
-        highs.writeModel(str(target))
     marker = "\\" if fmt == "lp" else "*"
-    body = target.read_text()
+    with tempfile.TemporaryDirectory() as folder:
+        target = Path(folder) / f"model.{fmt}"  # HiGHS takes the format from the name
+        with capture_output(capture_fd=True):  # HiGHS says "Writing the model to ..."
+            highs.writeModel(str(target))
+        body = target.read_text()
     lines = [f"{marker} {line}" for line in comment.splitlines()]
-    text = "\n".join([*lines, body])
-    if target != path:
-        target.unlink()
-    path.write_text(text)
+    write_text_atomic(path, "\n".join([*lines, body]))
 
 
 def export_model(instance: Instance, model: str, objective: Objective, fmt: str,

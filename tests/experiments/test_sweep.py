@@ -100,7 +100,8 @@ def test_torn_last_line_is_dropped_and_cut(tmp_path):
     path = tmp_path / "results.csv"
     writer = ResultsWriter(path)
     writer.write({"family": "hover", "cell": "none", "seed": 0, "n": 5, "m": 4,
-                  "method": "cd-mdc-ta", "objective_s": 1.0, "status": "feasible"})
+                  "method": "cd-mdc-ta", "objective_s": 1.0, "status": "feasible",
+                  "violations": 0, "unserved": 0, "runtime_s": 0.1, "routes": "{}"})
     writer.close()
     with path.open("a") as f:
         f.write("hover,none,1,5,4,cd-mdc")  # a run killed while writing
