@@ -1,31 +1,36 @@
 """Benchmark of the exact solver: status, objective, bound, gap and wall time.
 
 Usage: python benchmarks/exact.py [--only tsplib|paper] [--limit-20 S] [--limit-50 S]
-                                  [--objective avg|makespan] [--seed S]
+           [--sizes 20,50] [--objective avg|makespan] [--seed S]
+       python benchmarks/exact.py --cells all|paper|NAME,... --seeds 0-29 --time-limit 60
+           [--objective avg|makespan] [--tasks N] [--uavs M] [--deadline-slack LO-HI]
+           [--battery-margin X]
 
-* TSPLIB eil51, berlin52, st70, eil76, kroA100 as single-UAV instances: depot = node 1,
-  speed 1 m/s, no transmission time, so the objective is the tour length; the known
-  optima under unrounded Euclidean distances are printed beside. Target: each proven
-  optimal in under 10 s.
+* TSPLIB eil51, berlin52, st70, eil76, kroA100 (``data/tsplib/*.tsp``, read through
+  ``mdcopt.formats``: one UAV at node 1, speed 1 m/s, no transmission, so the
+  objective is the tour length); the known optima under unrounded Euclidean distances
+  are printed beside. Target: each proven optimal in under 10 s.
 * The paper's scenarios with n = 20 and n = 50, m = 4: every cell of the Section IV
-  families (hover none / 0-5 / 10-30 s from the corners; take-off center / corners /
-  edge; distribution random / uniform / clustered; the paper's defaults elsewhere).
-  Targets: n = 20 proven optimal in under 60 s; n = 50 proven optimal or a proven gap
-  under 1 % within 10 minutes.
+  families with m = 4 (hover none / 0-5 / 10-30 s from the corners; take-off centre /
+  corners / edge; distribution random / uniform / clustered).
+* ``--cells``: per cell over seeds, the proven count, median and maximum time and the
+  worst gap (the nine distinct cells: the seven above and 2 and 3 UAVs from the centre;
+  ``--tasks``, ``--uavs``, ``--deadline-slack``, ``--battery-margin`` change them all).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import statistics
 import time
 from pathlib import Path
 
-import numpy as np
-
-from mdcopt.experiments.families import CELLS
+from mdcopt.experiments.families import CELLS, Cell
+from mdcopt.formats import read_instance_file
 from mdcopt.generator import generate
-from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.exact import solve_exact
+from mdcopt.result import Result
 
 TSPLIB = Path(__file__).parent / "data" / "tsplib"
 KNOWN = {"eil51": 428.871756, "berlin52": 7544.365902, "st70": 677.109609,
@@ -34,23 +39,54 @@ KNOWN = {"eil51": 428.871756, "berlin52": 7544.365902, "st70": 677.109609,
 # is the hover family's 0-5 cell, and so on).
 PAPER_CELLS = list({(c.hover, c.takeoff, c.distribution): c
                     for c in CELLS if c.uavs == 4}.values())
+# ... and the UAV-number family's 2 and 3 UAVs from the centre: the nine distinct cells.
+ALL_CELLS = PAPER_CELLS + [c for c in CELLS if c.uavs in (2, 3)]
 
 
-def tsplib_instance(name: str) -> Instance:
-    """A TSPLIB file as a one-UAV instance (depot = node 1, 1 m/s, no hover)."""
-    coords = np.loadtxt(TSPLIB / f"{name}.coords")
-    depot = Uav("U1", float(coords[0, 1]), float(coords[0, 2]), speed_mps=1.0)
-    tasks = tuple(Task(f"T{int(k)}", float(x), float(y), 0.0) for k, x, y in coords[1:])
-    return Instance(name, (depot,), tasks)
-
-
-def row(label: str, result, wall_s: float, known: float | None = None) -> str:
-    def f(v):
+def row(label: str, result: Result, wall_s: float, known: float | None = None) -> str:
+    def f(v: float | None) -> str:
         return "-" if v is None else f"{v:.6f}"
     gap = "-" if result.gap is None else f"{100 * result.gap:.4f}%"
     extra = "" if known is None else f"  known {known:.6f}"
     return (f"{label:<34} {result.status:<11} obj {f(result.objective_s):>14} "
             f"bound {f(result.bound_s):>14} gap {gap:>9} wall {wall_s:7.2f}s{extra}")
+
+
+def label_of(cell: Cell) -> str:
+    return f"{cell.hover} {cell.takeoff} {cell.distribution} m{cell.uavs}"
+
+
+def seeds_of(text: str) -> list[int]:
+    lo, _, hi = text.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def cell_config(cell: Cell, args: argparse.Namespace):
+    config = cell.config(args.tasks)
+    changes = {k: v for k, v in (("uavs", args.uavs), ("deadline_slack", args.deadline_slack),
+                                 ("battery_margin", args.battery_margin)) if v is not None}
+    return dataclasses.replace(config, **changes)
+
+
+def run_cells(args: argparse.Namespace) -> None:
+    chosen = (ALL_CELLS if args.cells == "all" else PAPER_CELLS if args.cells == "paper"
+              else [c for c in ALL_CELLS if label_of(c) in args.cells.split(",")])
+    seeds = seeds_of(args.seeds)
+    print(f"{'cell':<32} {'proven':>8} {'median s':>9} {'max s':>8} {'worst gap':>10}",
+          flush=True)
+    for cell in chosen:
+        times, gaps, proven = [], [], 0
+        for seed in seeds:
+            inst = generate(seed, cell_config(cell, args))
+            start = time.perf_counter()
+            result = solve_exact(inst, args.objective, time_limit_s=args.time_limit)
+            times.append(time.perf_counter() - start)
+            proven += result.status == "optimal"
+            gaps.append(result.gap if result.gap is not None else 1.0)
+            if args.verbose:
+                print("  " + row(f"{label_of(cell)} s{seed}", result, times[-1]), flush=True)
+        print(f"{label_of(cell):<32} {proven:>4}/{len(seeds):<3} {statistics.median(times):9.1f} "
+              f"{max(times):8.1f} {100 * max(gaps):9.3f}%", flush=True)
 
 
 def main() -> None:
@@ -61,10 +97,21 @@ def main() -> None:
     parser.add_argument("--objective", choices=("avg", "makespan"), default="avg")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sizes", default="20,50")
+    parser.add_argument("--cells", help="all, paper, or cell labels as printed")
+    parser.add_argument("--seeds", default="0-29")
+    parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--tasks", type=int, default=50)
+    parser.add_argument("--uavs", type=int, default=None)
+    parser.add_argument("--deadline-slack", default=None)
+    parser.add_argument("--battery-margin", type=float, default=None)
+    parser.add_argument("--verbose", action="store_true", help="one line per scenario")
     args = parser.parse_args()
+    if args.cells:
+        run_cells(args)
+        return
     if args.only in (None, "tsplib"):
         for name, known in KNOWN.items():
-            inst = tsplib_instance(name)
+            inst = read_instance_file(TSPLIB / f"{name}.tsp")
             start = time.perf_counter()
             result = solve_exact(inst, args.objective, time_limit_s=60.0)
             print(row(f"tsplib {name}", result, time.perf_counter() - start, known), flush=True)

@@ -176,6 +176,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="file format (default: from the output's extension, else lp)")
     p.add_argument("-o", "--output", required=True, help="file to write")
 
+    p = sub.add_parser("schema", help="print the JSON Schema of a document",
+                       description="Print the JSON Schema (draft 2020-12) of mdcopt's "
+                                   "instance, plan or result documents.")
+    p.add_argument("name", choices=("instance", "plan", "result"))
+
     p = sub.add_parser("demo", help="run the methods on the bundled example")
     p.add_argument("--instance", help="another instance file instead of the bundled example")
     p.add_argument("--out", default="mdcopt-demo", help="folder for the route map and results")
@@ -360,6 +365,13 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from mdcopt.schema import schema_text
+
+    sys.stdout.write(schema_text(args.name))
+    return EXIT_OK
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from mdcopt.demo import run_demo
 
@@ -368,7 +380,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
             "info": _cmd_info, "reproduce": _cmd_reproduce, "report": _cmd_report,
-            "export": _cmd_export, "demo": _cmd_demo}
+            "export": _cmd_export, "schema": _cmd_schema, "demo": _cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -10,6 +10,12 @@ while running is a :class:`SolverError`.
 from __future__ import annotations
 
 
+def printable(text: object) -> str:
+    """``text`` with control characters escaped (``\\x1b``), so that ids and names read
+    from files cannot drive the terminal."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
 class MdcoptError(Exception):
     """Base class of every error mdcopt raises on purpose."""
 
@@ -45,7 +51,7 @@ class InputError(MdcoptError, ValueError):
         if self.field:
             parts.append(f"field '{self.field}'")
         parts.append(self.message)
-        return ": ".join(parts)
+        return printable(": ".join(parts))
 
 
 class OptionError(InputError):

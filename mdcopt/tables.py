@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mdcopt.errors import printable
 from mdcopt.instance import Instance
 from mdcopt.result import Result
 
@@ -58,9 +59,8 @@ ROUTE_WIDTH = 100
 """Characters of a route line in the text output (``--full`` prints every task)."""
 
 
-def safe(text: str) -> str:
-    """``text`` with control characters escaped, so that ids cannot drive the terminal."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+safe = printable
+"""Every id and name printed goes through this (control characters escaped)."""
 
 
 def route_line(tasks: Sequence[str], full: bool = False, width: int = ROUTE_WIDTH) -> str:

@@ -291,3 +291,11 @@ def test_every_column_is_checked():
 
     checked = {*INT_COLUMNS, *NUMBER_COLUMNS, "family", "cell", "method", "status", "routes"}
     assert checked | {"instance"} == set(COLUMNS)
+
+
+def test_control_characters_in_a_plan_key_are_escaped_in_the_error(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"routes": {"U\x1b[2J": ["T1"]}}))
+    assert main(["evaluate", str(DATA / "tiny.json"), str(plan)]) == 2
+    _, err = capsys.readouterr()
+    assert "\x1b" not in err and "\\x1b[2J" in err

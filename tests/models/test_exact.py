@@ -143,9 +143,9 @@ def test_allow_drop_serves_what_can_be_served():
 
 
 def test_single_uav_tsp_matches_tsplib_optimum():
-    coords = np.loadtxt(Path(__file__).parents[2] / "benchmarks/data/tsplib/eil51.coords")
-    inst = make_instance([Uav("U1", *coords[0, 1:], speed_mps=1.0)],
-                         [(x, y, 0.0) for _, x, y in coords[1:]])
+    from mdcopt.formats import read_instance_file
+
+    inst = read_instance_file(Path(__file__).parents[2] / "benchmarks/data/tsplib/eil51.tsp")
     result = solve_exact(inst, "avg", time_limit_s=60)
     assert result.status == "optimal"
     assert result.objective_s == pytest.approx(428.871756, abs=1e-6)
