@@ -52,6 +52,26 @@ def _add_text_options(p: argparse.ArgumentParser) -> None:
                         "slack)")
 
 
+def _add_instance(p: argparse.ArgumentParser) -> None:
+    p.add_argument("instance", help="instance file: mdcopt JSON, TSPLIB .tsp or VRPLIB .vrp")
+    _add_format_options(p)
+
+
+def _add_format_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--uavs", type=int, default=None, dest="fleet", metavar="M",
+                   help=".tsp/.vrp: M UAVs (default: one for TSPLIB, VEHICLES for VRPLIB)")
+    p.add_argument("--ignore-capacity", action="store_true",
+                   help=".vrp: leave out demands and CAPACITY (not part of this problem)")
+
+
+def _read(args: argparse.Namespace) -> Instance:
+    from mdcopt.formats import read_instance_file
+
+    if args.fleet is not None and args.fleet < 1:
+        raise InputError(f"must be >= 1, got {args.fleet}", "--uavs")
+    return read_instance_file(args.instance, args.fleet, args.ignore_capacity)
+
+
 def _add_objective(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", choices=OBJECTIVES, default="avg",
                    help="avg: mean completion time over all UAVs (eq. 15); makespan: max")
@@ -66,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("evaluate", help="re-score a plan (or a result file) on an instance",
                        description="Re-score a plan: {\"routes\": {uav: [task, ...]}}.")
-    p.add_argument("instance", help="instance JSON file")
+    _add_instance(p)
     p.add_argument("plan", help="plan or result JSON file")
     _add_objective(p)
     p.add_argument("--allow-drop", action="store_true", help="unserved tasks are allowed")
@@ -82,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
                          "limit unless it proves the answer; Ctrl-C stops it like a time "
                          "limit (exit 130). The result JSON has 'trace': [t_s, incumbent_s, "
                          "bound_s] over time.")
-    p.add_argument("instance", help="instance JSON file")
+    _add_instance(p)
     p.add_argument("--method", choices=sorted(METHODS), default="sc-mdc-ta")
     p.add_argument("--strict", action="store_true",
                    help="SC-MDC-TA without the fallback (same as --method sc-mdc-ta-strict)")
@@ -136,7 +156,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--name", help="instance name (default: family and seed)")
 
     p = sub.add_parser("info", help="print an instance's figures")
-    p.add_argument("instance", help="instance JSON file")
+    _add_instance(p)
 
     p = sub.add_parser("reproduce", help="run the paper's experiments (Section IV) with gaps",
                        description="Sweep the 12 cells of the paper's four families over "
@@ -169,12 +189,18 @@ def _parser() -> argparse.ArgumentParser:
                                    "(its optimum is the problem's), or the arc model's root "
                                    "with the cuts its root LP separates (a relaxation). "
                                    "Names carry the instance's ids, e.g. x[U1,T3,T5].")
-    p.add_argument("instance", help="instance JSON file")
+    _add_instance(p)
     p.add_argument("--model", choices=("compact", "arcs"), default="compact")
     _add_objective(p)
     p.add_argument("--format", choices=("lp", "mps"), default=None,
                    help="file format (default: from the output's extension, else lp)")
     p.add_argument("-o", "--output", required=True, help="file to write")
+
+    p = sub.add_parser("convert", help="write a TSPLIB or VRPLIB file as an instance JSON",
+                       description="Convert a .tsp or .vrp file (README, 'File formats') "
+                                   "to mdcopt's instance JSON.")
+    _add_instance(p)
+    p.add_argument("-o", "--output", required=True, help="instance JSON to write")
 
     p = sub.add_parser("schema", help="print the JSON Schema of a document",
                        description="Print the JSON Schema (draft 2020-12) of mdcopt's "
@@ -249,7 +275,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    instance = io.read_instance(args.instance)
+    instance = _read(args)
     plan = io.read_plan(args.plan, instance)
     result = evaluate(instance, plan, objective=args.objective, allow_drop=args.allow_drop)
     _print_result(result, instance, args)
@@ -285,7 +311,7 @@ FLAGS = {"time_limit_s": "--time-limit", "allow_drop": "--allow-drop"}
 def _cmd_solve(args: argparse.Namespace) -> int:
     if args.output:
         check_output_file(args.output, inputs=[args.instance])
-    instance = io.read_instance(args.instance)
+    instance = _read(args)
     method = "exact" if args.exact else args.method
     if args.strict:
         if method != "sc-mdc-ta":
@@ -309,7 +335,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    print(format_instance(io.read_instance(args.instance)))
+    print(format_instance(_read(args)))
     return EXIT_OK
 
 
@@ -357,11 +383,20 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from mdcopt.models.export import export_model
 
     check_output_file(args.output, inputs=[args.instance])
-    instance = io.read_instance(args.instance)
+    instance = _read(args)
     suffix = Path(args.output).suffix.lower().lstrip(".")
     fmt = args.format or (suffix if suffix in ("lp", "mps") else "lp")
     comment = export_model(instance, args.model, args.objective, fmt, args.output)
     print(f"wrote {args.output}: {comment.splitlines()[0]}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_convert(args: argparse.Namespace) -> int:
+    check_output_file(args.output, inputs=[args.instance])
+    instance = _read(args)
+    write_text_atomic(args.output, io.dumps(io.instance_to_dict(instance)))
+    print(f"wrote {args.output}: {safe(instance.name)}, {instance.m} UAVs, {instance.n} tasks",
+          file=sys.stderr)
     return EXIT_OK
 
 
@@ -380,7 +415,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
             "info": _cmd_info, "reproduce": _cmd_reproduce, "report": _cmd_report,
-            "export": _cmd_export, "schema": _cmd_schema, "demo": _cmd_demo}
+            "export": _cmd_export, "convert": _cmd_convert, "schema": _cmd_schema,
+            "demo": _cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

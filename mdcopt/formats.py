@@ -98,10 +98,10 @@ def parse_vrplib(text: str, name: str = "vrplib", uavs: int | None = None,
     if m < 1:
         raise InputError(f"must be at least 1, got {m}", "VEHICLES")
     battery = data.get("distance")
-    fleet = tuple(Uav(f"U{i + 1}", *map(float, coords[depots[i % len(depots)]]),
-                      speed_mps=UNIT_SPEED_MPS,
+    homes = [coords[depots[i % len(depots)]] for i in range(m)]
+    fleet = tuple(Uav(f"U{i + 1}", float(x), float(y), speed_mps=UNIT_SPEED_MPS,
                       battery_j=None if battery is None else float(battery))
-                  for i in range(m))
+                  for i, (x, y) in enumerate(homes))
     service = np.asarray(data.get("service_time", np.zeros(len(coords))), dtype=float)
     service = np.broadcast_to(service, (len(coords),))
     windows = data.get("time_window")

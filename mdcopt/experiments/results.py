@@ -21,20 +21,62 @@ import json
 import math
 import os
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from mdcopt.errors import InputError
 
-COLUMNS = ("family", "cell", "seed", "n", "m", "method", "objective_s", "makespan_s",
-           "energy_j", "status", "bound_s", "gap_to_best_bound", "violations", "runtime_s",
-           "unserved", "instance", "routes")
-KEY = ("family", "cell", "seed", "method")
+
+@dataclass(frozen=True)
+class Table:
+    """The layout of one kind of results.csv: its columns, the key that names a run,
+    and the columns checked as whole numbers, numbers and text."""
+
+    kind: str
+    columns: tuple[str, ...]
+    key: tuple[str, ...]
+    ints: tuple[str, ...]
+    numbers: tuple[str, ...]
+    texts: tuple[str, ...]  # must not be empty
+
+    def key_of(self, row: dict[str, Any]) -> tuple[Any, ...]:
+        """The identity of a row."""
+        return tuple(int(row[c]) if c in self.ints else str(row[c]) for c in self.key)
 
 
-def key_of(row: dict[str, Any]) -> tuple[str, str, int, str]:
-    """The identity of a row."""
-    return (str(row["family"]), str(row["cell"]), int(row["seed"]), str(row["method"]))
+REPRODUCE = Table(
+    kind="reproduce",
+    columns=("family", "cell", "seed", "n", "m", "method", "objective_s", "makespan_s",
+             "energy_j", "status", "bound_s", "gap_to_best_bound", "violations", "runtime_s",
+             "unserved", "instance", "routes"),
+    key=("family", "cell", "seed", "method"),
+    ints=("seed", "n", "m", "violations", "unserved"),
+    numbers=("objective_s", "makespan_s", "energy_j", "bound_s", "gap_to_best_bound",
+             "runtime_s"),
+    texts=("family", "cell"))
+"""The rows of ``mdcopt reproduce``: one per (family, cell, seed, method)."""
+
+BENCH = Table(
+    kind="bench",
+    columns=("instance", "n", "m", "method", "objective", "status", "objective_s",
+             "makespan_s", "energy_j", "bound_s", "gap_to_best_bound", "pct_above_best_known",
+             "violations", "unserved", "runtime_s", "mdcopt_version", "routes", "message"),
+    key=("instance", "method"),
+    ints=("n", "m", "violations", "unserved"),
+    numbers=("objective_s", "makespan_s", "energy_j", "bound_s", "gap_to_best_bound",
+             "pct_above_best_known", "runtime_s"),
+    texts=("instance", "objective"))
+"""The rows of ``mdcopt bench``: one per (instance file, method)."""
+
+TABLES = (REPRODUCE, BENCH)
+COLUMNS = REPRODUCE.columns
+KEY = REPRODUCE.key
+
+
+def key_of(row: dict[str, Any]) -> tuple[Any, ...]:
+    """The identity of a row of ``mdcopt reproduce``."""
+    return REPRODUCE.key_of(row)
 
 
 def repair(path: Path) -> None:
@@ -47,7 +89,7 @@ def repair(path: Path) -> None:
             f.truncate(data.rfind(b"\n") + 1)
 
 
-def read_rows(path: Path) -> list[dict[str, str]]:
+def read_rows(path: Path, table: Table = REPRODUCE) -> list[dict[str, str]]:
     """The complete rows of ``path`` (none if it does not exist), each checked.
 
     Raises
@@ -74,11 +116,11 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         raise InputError(f"row 1: {exc}", source=str(path)) from None
     if header is None:
         return []
-    if tuple(header) != COLUMNS:
-        raise InputError(f"row 1: the header is not mdcopt's ({_header_difference(header)})",
-                         source=str(path))
+    if tuple(header) != table.columns:
+        raise InputError(f"row 1: the header is not that of mdcopt {table.kind} "
+                         f"({_header_difference(header, table)})", source=str(path))
     rows: list[dict[str, str]] = []
-    seen: dict[tuple[str, str, int, str], int] = {}
+    seen: dict[tuple[Any, ...], int] = {}
     while True:
         line = reader.line_num + 1
         try:
@@ -87,8 +129,8 @@ def read_rows(path: Path) -> list[dict[str, str]]:
             raise InputError(f"row {line}: {exc}", source=str(path)) from None
         if record is None:
             return rows
-        row = _checked(record, line, path)
-        key = key_of(row)
+        row = _checked(record, line, path, table)
+        key = table.key_of(row)
         if key in seen:
             raise InputError(f"row {line}: repeats the run of row {seen[key]} "
                              f"({', '.join(map(str, key))})", source=str(path))
@@ -96,19 +138,28 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         rows.append(row)
 
 
-def _header_difference(header: list[str]) -> str:
-    for k, (got, want) in enumerate(zip(header, COLUMNS, strict=False)):
+def table_of(path: Path) -> Table:
+    """The kind of results.csv at ``path``, from its header (reproduce if unknown)."""
+    try:
+        with path.open(encoding="utf-8", errors="replace", newline="") as f:
+            header = next(csv.reader(f), [])
+    except OSError:
+        return REPRODUCE
+    return next((t for t in TABLES if tuple(header) == t.columns), REPRODUCE)
+
+
+def _header_difference(header: list[str], table: Table) -> str:
+    for k, (got, want) in enumerate(zip(header, table.columns, strict=False)):
         if got != want:
             return f"column {k + 1} is {got!r}, expected {want!r}"
-    return f"{len(header)} columns, expected {len(COLUMNS)}"
+    return f"{len(header)} columns, expected {len(table.columns)}"
 
 
-INT_COLUMNS = ("seed", "n", "m", "violations", "unserved")
-NUMBER_COLUMNS = ("objective_s", "makespan_s", "energy_j", "bound_s", "gap_to_best_bound",
-                  "runtime_s")
+INT_COLUMNS = REPRODUCE.ints
+NUMBER_COLUMNS = REPRODUCE.numbers
 
 
-def _checked(record: list[str], line: int, path: Path) -> dict[str, str]:
+def _checked(record: list[str], line: int, path: Path, table: Table) -> dict[str, str]:
     """A row as a dict, after checking each field's type."""
     from mdcopt.registry import METHODS
     from mdcopt.result import STATUSES
@@ -116,15 +167,15 @@ def _checked(record: list[str], line: int, path: Path) -> dict[str, str]:
     def bad(column: str, why: str) -> InputError:
         return InputError(f"row {line}: column {column!r} {why}", source=str(path))
 
-    if len(record) != len(COLUMNS):
-        raise InputError(f"row {line}: {len(record)} fields, expected {len(COLUMNS)} (a row "
-                         "torn or merged with the next?)", source=str(path))
-    row = dict(zip(COLUMNS, record, strict=True))
-    for column in INT_COLUMNS:
+    if len(record) != len(table.columns):
+        raise InputError(f"row {line}: {len(record)} fields, expected {len(table.columns)} "
+                         "(a row torn or merged with the next?)", source=str(path))
+    row = dict(zip(table.columns, record, strict=True))
+    for column in table.ints:
         value = row[column]
         if not value.isdigit():
             raise bad(column, f"must be a whole number >= 0, got {value[:40]!r}")
-    for column in NUMBER_COLUMNS:
+    for column in table.numbers:
         value = row[column]
         try:
             number = float(value) if value else 0.0
@@ -136,8 +187,9 @@ def _checked(record: list[str], line: int, path: Path) -> dict[str, str]:
         raise bad("method", f"is not a method of mdcopt: {row['method'][:40]!r}")
     if row["status"] not in STATUSES:
         raise bad("status", f"is not a status: {row['status'][:40]!r}")
-    if not row["family"] or not row["cell"]:
-        raise bad("family" if not row["family"] else "cell", "is empty")
+    for column in table.texts:
+        if not row[column]:
+            raise bad(column, "is empty")
     try:
         routes = json.loads(row["routes"])
     except ValueError:
@@ -151,13 +203,13 @@ def _checked(record: list[str], line: int, path: Path) -> dict[str, str]:
 class ResultsWriter:
     """Appends rows to results.csv, each flushed and synced before the next."""
 
-    def __init__(self, path: Path):
-        self.path = path
+    def __init__(self, path: Path, table: Table = REPRODUCE):
+        self.path, self.table = path, table
         repair(path)
         new = not path.exists() or path.stat().st_size == 0
         self._file = path.open("a", encoding="utf-8", newline="")
         if new:
-            self._write_line(COLUMNS)
+            self._write_line(table.columns)
 
     def _write_line(self, values: Iterable[Any]) -> None:
         buf = io.StringIO()
@@ -168,7 +220,7 @@ class ResultsWriter:
 
     def write(self, row: dict[str, Any]) -> None:
         """Append one row."""
-        self._write_line("" if row.get(c) is None else row[c] for c in COLUMNS)
+        self._write_line("" if row.get(c) is None else row[c] for c in self.table.columns)
 
     def close(self) -> None:
         """Close the file."""

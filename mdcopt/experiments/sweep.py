@@ -1,10 +1,10 @@
 """``mdcopt reproduce``: the sweep over the paper's cells, seeds and methods.
 
-One code path decides what runs (:func:`plan_jobs`) and what is written
-(:func:`sweep`); the executor is a local process pool or a Dask cluster, nothing else
-differs. A job is one scenario (cell, seed) with the methods still missing for it;
-the exact solver runs first, so that the heuristics' gaps to its bound are known
-when their rows are written.
+One code path decides what runs (:func:`plan_jobs`); what is written, and where it
+runs (a local process pool or a Dask cluster), is :func:`mdcopt.experiments.runner.run_jobs`,
+which ``mdcopt bench`` shares. A job is one scenario (cell, seed) with the methods
+still missing for it; the exact solver runs first, so that the heuristics' gaps to its
+bound are known when their rows are written.
 """
 
 from __future__ import annotations
@@ -12,18 +12,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
-from collections.abc import Callable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from mdcopt.evaluator import no_plan_result
 from mdcopt.experiments.families import CELLS, GAP_CURVE, Cell, cell_seed
-from mdcopt.experiments.results import ResultsWriter, key_of, read_rows
+from mdcopt.experiments.results import REPRODUCE, key_of, read_rows
+from mdcopt.experiments.runner import run_jobs
 from mdcopt.generator import generate
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import Result
@@ -131,64 +127,6 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     return [_row(job, r, instance.n, instance.m, best) for r in results]
 
 
-DASK_CONNECT_TIMEOUT_S = 5.0
-"""How long a sweep waits for a Dask scheduler address to answer."""
-
-
-def die_with_parent() -> None:
-    """Worker initializer: on Linux, ask the kernel to end this process when its parent
-    dies (a killed sweep must not leave solvers running at 100 % CPU)."""
-    if not sys.platform.startswith("linux"):
-        return
-    import ctypes
-    import signal
-
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # 1 = PR_SET_PDEATHSIG
-    except OSError:
-        return
-    if os.getppid() == 1:  # the parent died before the request: go now
-        os._exit(1)
-
-
-@contextmanager
-def _executor(config: SweepConfig) -> Iterator[tuple[Callable[[Job], Any],
-                                                     Callable[[list[Any]], Iterator[Any]]]]:
-    """(submit, as_completed) of a process pool or a Dask cluster."""
-    if config.dask is None:
-        pool = ProcessPoolExecutor(max_workers=config.workers, mp_context=get_context("spawn"),
-                                   initializer=die_with_parent)
-        try:
-            yield (lambda job: pool.submit(run_job, job)), as_completed
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
-        return
-    from distributed import Client, LocalCluster
-    from distributed import as_completed as dask_completed
-
-    cluster = None
-    if config.dask == "local":
-        cluster = LocalCluster(n_workers=config.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(config.dask, timeout=DASK_CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError) as exc:
-            from mdcopt.errors import InputError
-
-            raise InputError(f"cannot reach the Dask scheduler at {config.dask!r} within "
-                             f"{DASK_CONNECT_TIMEOUT_S:.0f} s ({type(exc).__name__})",
-                             "--dask") from None
-    try:
-        yield (lambda job: client.submit(run_job, job, pure=False)), dask_completed
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
 RUN_FILE = "run.json"
 """The configuration of a run, beside its results.csv; a resume must match it."""
 
@@ -255,27 +193,4 @@ def sweep(out: Path, config: SweepConfig, progress: bool | None = None) -> int:
     check_resume(out, config, done)
     write_run_config(out, config)
     jobs = plan_jobs(config, done)
-    finished = {key_of(r) for r in done}
-    writer = ResultsWriter(path)
-    total = sum(len(j.methods) for j in jobs)
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="run", disable=not (sys.stderr.isatty() if progress is None
-                                                     else progress))
-    written = 0
-    try:
-        with _executor(config) as (submit, completed):
-            futures: list[Future[Any]] = [submit(job) for job in jobs]
-            for future in completed(futures):
-                for row in future.result():
-                    key = key_of(row)
-                    if key in finished:  # never twice, whatever the executor retried
-                        continue
-                    writer.write(row)
-                    finished.add(key)
-                    written += 1
-                    bar.update(1)
-    finally:
-        bar.close()
-        writer.close()
-    return written
+    return run_jobs(path, REPRODUCE, jobs, run_job, done, config.workers, config.dask, progress)
