@@ -181,6 +181,28 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip the gap-versus-n curve (n = 5 ... 30)")
     p.add_argument("--no-report", action="store_true", help="do not write summary and figures")
 
+    p = sub.add_parser("bench", help="run methods on instance files or folders, with gaps",
+                       description="Gap analysis on any set of instances: every method on "
+                                   "every file (JSON, TSPLIB .tsp, VRPLIB .vrp, or folders "
+                                   "of them) into DIR/results.csv, then DIR/summary.md and "
+                                   "DIR/figures/ (performance profile, gap ECDF).")
+    p.add_argument("paths", nargs="+", metavar="PATH")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--methods", default=None,
+                   help="comma-separated (default sc-mdc-ta,cd-mdc-ta,ortools,exact)")
+    _add_objective(p)
+    p.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                   help="exact solver's limit per instance (default 60 s)")
+    p.add_argument("--ortools-time", type=float, default=5.0, metavar="S",
+                   help="OR-Tools' limit per instance (default 5 s)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local")
+    p.add_argument("--resume", action="store_true", help="complete an interrupted bench")
+    p.add_argument("--recursive", action="store_true", help="descend into sub-folders")
+    p.add_argument("--ignore-capacity", action="store_true",
+                   help=".vrp: leave out demands and CAPACITY")
+    p.add_argument("--no-report", action="store_true", help="do not write summary and figures")
+
     p = sub.add_parser("report", help="rebuild summary.md and figures from DIR/results.csv")
     p.add_argument("directory", metavar="DIR")
 
@@ -343,11 +365,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from mdcopt.experiments.report import report
     from mdcopt.experiments.sweep import DEFAULT_METHODS, SweepConfig, sweep
 
-    methods = tuple(m for m in (args.methods or ",".join(DEFAULT_METHODS)).split(",") if m)
-    for m in methods:
-        if m not in METHODS:
-            raise InputError(f"unknown method {m!r} (known: {', '.join(METHODS)})",
-                             "--methods", "reproduce")
+    methods = _methods(args.methods, DEFAULT_METHODS, "reproduce")
     for name in ("seeds", "tasks", "workers"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -369,6 +387,44 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     print(f"{written} runs written to {out / 'results.csv'}", file=sys.stderr)
     if not args.no_report:
         print(f"report: {report(out)}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _methods(text: str | None, default: tuple[str, ...], command: str) -> tuple[str, ...]:
+    methods = tuple(m for m in (text or ",".join(default)).split(",") if m)
+    for m in methods:
+        if m not in METHODS:
+            raise InputError(f"unknown method {m!r} (known: {', '.join(METHODS)})",
+                             "--methods", command)
+    return methods
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from mdcopt.experiments.bench import DEFAULT_METHODS, BenchConfig, bench, instance_files
+    from mdcopt.experiments.report import report
+
+    methods = _methods(args.methods, DEFAULT_METHODS, "bench")
+    for name in ("time_limit", "ortools_time"):
+        if not getattr(args, name) > 0:
+            raise InputError(f"must be > 0, got {getattr(args, name)}",
+                             f"--{name.replace('_', '-')}", "bench")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"must be >= 1, got {args.workers}", "--workers", "bench")
+    instance_files(args.paths, args.recursive)  # refuse missing paths before anything
+    out = check_output_dir(args.out, () if args.no_report else ("figures",))
+    config = BenchConfig(methods=methods, objective=args.objective,
+                         time_limit_s=args.time_limit, ortools_s=args.ortools_time,
+                         workers=args.workers or BenchConfig().workers, dask=args.dask,
+                         resume=args.resume, recursive=args.recursive,
+                         ignore_capacity=args.ignore_capacity)
+    written, errors = bench(args.paths, out, config)
+    print(f"{written} runs written to {out / 'results.csv'}", file=sys.stderr)
+    if not args.no_report:
+        print(f"report: {report(out)}", file=sys.stderr)
+    if errors:
+        print(f"mdcopt: {errors} runs ended in error (see the 'message' column)",
+              file=sys.stderr)
+        return EXIT_FAILURE
     return EXIT_OK
 
 
@@ -414,7 +470,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
-            "info": _cmd_info, "reproduce": _cmd_reproduce, "report": _cmd_report,
+            "info": _cmd_info, "reproduce": _cmd_reproduce, "bench": _cmd_bench,
+            "report": _cmd_report,
             "export": _cmd_export, "convert": _cmd_convert, "schema": _cmd_schema,
             "demo": _cmd_demo}
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -106,6 +107,22 @@ class Result:
     def feasible(self) -> bool:
         """Whether the plan breaks nothing and serves what it must."""
         return self.status in ("optimal", "feasible")
+
+    def to_row(self) -> dict[str, Any]:
+        """One flat row of the result (the rows of results.csv are made of these):
+        its scalars, the numbers of violations and unserved tasks, the routes as JSON."""
+        return {
+            "instance": self.instance, "method": self.method, "objective": self.objective,
+            "status": self.status, "objective_s": _finite_or_none(self.objective_s),
+            "avg_completion_s": _finite_or_none(self.avg_completion_s),
+            "makespan_s": _finite_or_none(self.makespan_s),
+            "energy_j": _finite_or_none(self.total_energy_j),
+            "bound_s": _finite_or_none(self.bound_s), "gap": _finite_or_none(self.gap),
+            "violations": len(self.violations), "unserved": len(self.unserved),
+            "runtime_s": self.runtime_s, "allow_drop": self.allow_drop,
+            "message": self.message,
+            "routes": json.dumps(self.routes, separators=(",", ":")),
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON document (contract names first, then mdcopt's additions)."""

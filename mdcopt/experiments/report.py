@@ -341,13 +341,28 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
 
 
 def report(directory: Path) -> Path:
-    """Rebuild ``summary.md`` and ``figures/`` in ``directory`` from its results.csv."""
+    """Rebuild ``summary.md`` and ``figures/`` in ``directory`` from its results.csv (a
+    ``reproduce`` run, or a ``bench`` run, told apart by the header)."""
     from mdcopt.errors import InputError
+    from mdcopt.experiments.results import BENCH, table_of
+    from mdcopt.outputs import write_text_atomic
 
     path = directory / "results.csv"
+    if not path.exists():
+        raise InputError("does not exist: nothing to report", source=str(path))
+    if table_of(path) is BENCH:
+        from mdcopt.experiments import bench_report
+        from mdcopt.experiments.frames import read_results
+
+        bench_df = read_results(path)
+        if bench_df.empty:
+            raise InputError("no results to report", source=str(path))
+        write_text_atomic(directory / "summary.md", bench_report.summary_markdown(bench_df))
+        bench_report.figures(bench_df, directory / "figures")
+        return directory / "summary.md"
     df = load(path)
     if df.empty:
         raise InputError("no results to report", source=str(path))
-    (directory / "summary.md").write_text(summary_markdown(df), encoding="utf-8")
+    write_text_atomic(directory / "summary.md", summary_markdown(df))
     figures(df, directory / "figures")
     return directory / "summary.md"
