@@ -85,7 +85,7 @@ def test_bench_resumes_after_a_kill_with_every_pair_once(tmp_path):
     proc.wait()
     before = len(read_rows(path, BENCH))
     assert 2 <= before < 12
-    assert subprocess.run(args + ["--resume"], capture_output=True).returncode == 0
+    assert subprocess.run([*args, "--resume"], capture_output=True).returncode == 0
     rows = read_rows(path, BENCH)
     keys = [BENCH.key_of(r) for r in rows]
     assert len(keys) == 12 == len(set(keys))
@@ -103,7 +103,7 @@ def test_performance_profile_matches_one_computed_by_hand():
             rows.append({"instance": inst, "method": method, "unserved": 0,
                          "objective_s": value if value is not None else np.nan,
                          "status": "feasible" if value is not None else "no_solution"})
-    taus, rho = performance_profile(pd.DataFrame(rows), taus=np.array([1.0, 1.2, 2.0, 3.0]))
+    _taus, rho = performance_profile(pd.DataFrame(rows), taus=np.array([1.0, 1.2, 2.0, 3.0]))
     assert rho["a"].tolist() == pytest.approx([2 / 3, 2 / 3, 1.0, 1.0])
     assert rho["b"].tolist() == pytest.approx([2 / 3, 1.0, 1.0, 1.0])
     assert rho["c"].tolist() == pytest.approx([0.0, 0.0, 2 / 3, 2 / 3])
