@@ -20,6 +20,7 @@ from mdcopt.instance import Channel, ConstantEnergy, Instance, RotaryWingEnergy
 from mdcopt.models.exact import MODELS
 from mdcopt.outputs import check_output_dir, check_output_file, write_text_atomic
 from mdcopt.physics import wavelength_m
+from mdcopt.plan import Plan
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import OBJECTIVES, Result
 from mdcopt.tables import format_instance, format_result, safe
@@ -119,6 +120,19 @@ def _parser() -> argparse.ArgumentParser:
                         "bound, gap)")
     p.add_argument("--allow-drop", action="store_true",
                    help="exact/ortools: serve as many tasks as possible, then minimise")
+    p.add_argument("--refine", action="store_true",
+                   help="then choose the best hover points for the plan's routes (SOCP)")
+    _add_objective(p)
+    _add_text_options(p)
+    p.add_argument("-o", "--output", help="also write the result document to this file")
+
+    p = sub.add_parser("refine", help="best hover points for a plan's routes (an SOCP)",
+                       description="Keep each UAV's tasks and order; choose the hover points "
+                                   "within each task's collection_radius_m that minimise the "
+                                   "objective under every deadline and the battery (cvxpy, "
+                                   "Clarabel).")
+    _add_instance(p)
+    p.add_argument("plan", help="plan or result JSON file")
     _add_objective(p)
     _add_text_options(p)
     p.add_argument("-o", "--output", help="also write the result document to this file")
@@ -345,6 +359,17 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         flag = FLAGS.get(exc.field or "", f"--{(exc.field or '').replace('_', '-')}")
         raise InputError(exc.message, flag, "solve") from None
     status = EXIT_INTERRUPTED if result.extra.get("exact", {}).get("interrupted") else EXIT_OK
+    if args.refine and result.routes and result.status not in ("infeasible", "no_solution"):
+        from mdcopt.hover import refine
+
+        result = refine(instance, Plan.from_routes(instance, result.routes), args.objective,
+                        method=f"{result.method}+refine")
+    _write_and_print(result, instance, args)
+    return status
+
+
+def _write_and_print(result: Result, instance: Instance, args: argparse.Namespace) -> None:
+    """Write ``-o`` (if asked) and print; a result that cannot be written is printed."""
     if args.output:
         try:
             io.write_json(args.output, result.to_dict())
@@ -353,7 +378,17 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             sys.stdout.write(io.result_to_json(result))
             raise
     _print_result(result, instance, args)
-    return status
+
+
+def _cmd_refine(args: argparse.Namespace) -> int:
+    from mdcopt.hover import refine
+
+    if args.output:
+        check_output_file(args.output, inputs=[args.instance, args.plan])
+    instance = _read(args)
+    plan = io.read_plan(args.plan, instance)
+    _write_and_print(refine(instance, plan, args.objective), instance, args)
+    return EXIT_OK
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -471,9 +506,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 COMMANDS = {"evaluate": _cmd_evaluate, "solve": _cmd_solve, "generate": _cmd_generate,
             "info": _cmd_info, "reproduce": _cmd_reproduce, "bench": _cmd_bench,
-            "report": _cmd_report,
-            "export": _cmd_export, "convert": _cmd_convert, "schema": _cmd_schema,
-            "demo": _cmd_demo}
+            "report": _cmd_report, "refine": _cmd_refine, "export": _cmd_export,
+            "convert": _cmd_convert, "schema": _cmd_schema, "demo": _cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

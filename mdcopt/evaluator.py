@@ -33,14 +33,27 @@ class RouteScore:
     violations: tuple[Violation, ...]
 
 
-def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...]) -> RouteScore:
-    """Score UAV ``uav`` flying ``route`` (task indices); duplicates are not checked here."""
+COLLECTION_ATOL_M = 1e-6
+"""A hover point may lie this far beyond its task's collection radius (solver round-off)."""
+
+
+def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...],
+                points: np.ndarray | None = None) -> RouteScore:
+    """Score UAV ``uav`` flying ``route`` (task indices), hovering at ``points`` ((k, 2);
+    default: above each task); duplicates are not checked here.
+
+    Legs run between consecutive hover points, depot to depot. The link radius (15b)
+    limits each leg into a hover point and the hover point's distance to its task; a
+    hover point beyond the task's collection radius is a ``collection`` violation.
+    """
     u = instance.uavs[uav]
     if not route:
         return RouteScore(0.0, 0.0, 0.0, (), (), ())
     idx = np.asarray(route, dtype=np.intp)
-    points = np.vstack([instance.depot_xy[uav], instance.task_xy[idx], instance.depot_xy[uav]])
+    hover_xy = instance.task_xy[idx] if points is None else np.asarray(points, dtype=float)
+    points = np.vstack([instance.depot_xy[uav], hover_xy, instance.depot_xy[uav]])
     legs = np.hypot(*np.diff(points, axis=0).T)
+    off_m = np.hypot(*(hover_xy - instance.task_xy[idx]).T)
     tran = instance.transmission_s[idx]
     # Arrival at the k-th task: all legs up to it plus the hover times before it.
     leg_time = legs / u.speed_mps
@@ -57,7 +70,9 @@ def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...]
     link_m = np.asarray(instance.link_radius_m(uav, idx), dtype=float).reshape(-1)
     deadline = instance.deadline_s[idx]
     covered = within(depot_m, coverage_m)
-    link_ok = within(legs[:-1], link_m)
+    link_m_used = np.maximum(legs[:-1], off_m)
+    link_ok = within(link_m_used, link_m)
+    radius = instance.collection_m[idx]
     deadline_ok = within(finish, deadline)
     with np.errstate(invalid="ignore"):  # an impossible radius (-inf) has no amount
         for k, j in enumerate(route):
@@ -66,7 +81,11 @@ def score_route(instance: Instance, uav: int, route: list[int] | tuple[int, ...]
                 violations.append(Violation(u.id, tid, "coverage",
                                             float(depot_m[k] - coverage_m)))
             if not link_ok[k]:
-                violations.append(Violation(u.id, tid, "link", float(legs[k] - link_m[k])))
+                violations.append(Violation(u.id, tid, "link",
+                                            float(link_m_used[k] - link_m[k])))
+            if off_m[k] > radius[k] + COLLECTION_ATOL_M:
+                violations.append(Violation(u.id, tid, "collection",
+                                            float(off_m[k] - radius[k])))
             if not deadline_ok[k]:
                 violations.append(Violation(u.id, tid, "deadline",
                                             float(finish[k] - deadline[k])))
@@ -136,7 +155,12 @@ def evaluate(
             if j in seen:
                 violations.append(Violation(u.id, instance.tasks[j].id, "duplicate"))
             seen.add(j)
-        score = score_route(instance, i, route)
+        points = None
+        if plan.hover_points:
+            points = np.array([plan.hover_points.get(instance.tasks[j].id,
+                                                     tuple(instance.task_xy[j]))
+                               for j in route], dtype=float).reshape(-1, 2)
+        score = score_route(instance, i, route, points)
         for j, arrival, finish in zip(route, score.arrival_s, score.finish_s, strict=True):
             # A task served twice keeps its first visit (the second is a violation).
             schedule.setdefault(instance.tasks[j].id, Visit(u.id, arrival, finish))
@@ -189,6 +213,7 @@ def evaluate(
         allow_drop=allow_drop,
         message=message,
         schedule={t.id: schedule[t.id] for t in instance.tasks if t.id in schedule},
+        hover_points={t: (float(x), float(y)) for t, (x, y) in plan.hover_points.items()},
     )
 
 

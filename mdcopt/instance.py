@@ -53,6 +53,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "x": (-1e7, 1e7), "y": (-1e7, 1e7),  # 10,000 km either way of the origin
     "altitude_m": (0.0, 1e5), "speed_mps": (1e-3, 1e4), "battery_j": (0.0, 1e15),
     "coverage_radius_m": (0.0, 1e8), "comm_radius_m": (0.0, 1e8),
+    "collection_radius_m": (0.0, 1e6),
     "transmission_s": (0.0, 1e8), "deadline_s": (0.0, 1e10), "tx_power_w": (0.0, 1e6),
     "sinr_threshold_db": (-300.0, 300.0),
     "wavelength_m": (1e-6, 1e6), "antenna_gain": (0.0, 1e9), "noise_w": (0.0, 1.0),
@@ -118,6 +119,7 @@ class Task:
     transmission_s: float
     deadline_s: float | None = None
     tx_power_w: float = DEFAULT_TX_POWER_W
+    collection_radius_m: float | None = None
 
     def __post_init__(self) -> None:
         _check_id(self.id)
@@ -127,6 +129,8 @@ class Task:
         if self.deadline_s is not None:
             _check_nonnegative(self.deadline_s, "deadline_s")
         _check_positive(self.tx_power_w, "tx_power_w")
+        if self.collection_radius_m is not None:
+            _check_nonnegative(self.collection_radius_m, "collection_radius_m")
 
 
 GainForm = Literal["friis", "paper"]
@@ -270,8 +274,10 @@ class Instance:
     sinr_threshold_db: float | None = None
     channel: Channel = field(default_factory=Channel)
     energy: EnergyModel = field(default_factory=ConstantEnergy)
+    collection_radius_m: float = 0.0
 
     def __post_init__(self) -> None:
+        _check_nonnegative(self.collection_radius_m, "collection_radius_m")
         if not isinstance(self.name, str):
             raise InputError(f"must be a string, got {self.name!r}", "name")
         if not self.uavs:
@@ -383,6 +389,18 @@ class Instance:
         return np.array(
             [math.inf if t.deadline_s is None else t.deadline_s for t in self.tasks], dtype=float
         )
+
+    @cached_property
+    def collection_m(self) -> NDArray[np.float64]:
+        """(n,) radius around each task within which a UAV may hover to collect, m
+        (0: above the task, the paper's model)."""
+        return np.array([self.collection_radius_m if t.collection_radius_m is None
+                         else t.collection_radius_m for t in self.tasks], dtype=float)
+
+    @property
+    def has_collection(self) -> bool:
+        """Whether some task may be served from a hover point away from it."""
+        return bool((self.collection_m > 0).any())
 
     @cached_property
     def tx_power_w(self) -> NDArray[np.float64]:

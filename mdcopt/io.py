@@ -33,10 +33,11 @@ from mdcopt.plan import Plan
 from mdcopt.result import Result
 
 _UAV_KEYS = ("id", "x", "y", "altitude_m", "speed_mps", "battery_j", "coverage_radius_m")
-_TASK_KEYS = ("id", "x", "y", "transmission_s", "deadline_s", "tx_power_w")
+_TASK_KEYS = ("id", "x", "y", "transmission_s", "deadline_s", "tx_power_w",
+              "collection_radius_m")
 _INSTANCE_KEYS = (
     "name", "uavs", "tasks", "coverage_radius_m", "comm_radius_m", "sinr_threshold_db",
-    "channel", "energy",
+    "channel", "energy", "collection_radius_m",
 )
 _CHANNEL_KEYS = ("carrier_hz", "wavelength_m", "antenna_gain", "noise_w", "interference_w",
                  "gain_form")
@@ -171,6 +172,7 @@ def _parse_task(d: Any, path: str) -> Task:
         transmission_s=_number(d, "transmission_s", path),
         deadline_s=_number(d, "deadline_s", path, None, nullable=True),
         tx_power_w=_number(d, "tx_power_w", path, Task.tx_power_w),
+        collection_radius_m=_number(d, "collection_radius_m", path, None, nullable=True),
     )
 
 
@@ -249,6 +251,7 @@ def instance_from_dict(doc: Any) -> Instance:
         sinr_threshold_db=_number(doc, "sinr_threshold_db", "", None, nullable=True),
         channel=_parse_channel(doc.get("channel")),
         energy=_parse_energy(doc.get("energy")),
+        collection_radius_m=_number(doc, "collection_radius_m", "", 0.0),
     )
 
 
@@ -282,7 +285,10 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
         ],
         "tasks": [
             {"id": t.id, "x": t.x, "y": t.y, "transmission_s": t.transmission_s,
-             "deadline_s": t.deadline_s, "tx_power_w": t.tx_power_w}
+             "deadline_s": t.deadline_s, "tx_power_w": t.tx_power_w,
+             # Written only where set: files without hover points keep their bytes.
+             **({} if t.collection_radius_m is None
+                else {"collection_radius_m": t.collection_radius_m})}
             for t in instance.tasks
         ],
         "coverage_radius_m": instance.coverage_radius_m,
@@ -292,6 +298,8 @@ def instance_to_dict(instance: Instance) -> dict[str, Any]:
                     "noise_w": ch.noise_w, "interference_w": ch.interference_w,
                     "gain_form": ch.gain_form},
         "energy": energy,
+        **({"collection_radius_m": instance.collection_radius_m}
+           if instance.collection_radius_m else {}),
     }
 
 
@@ -315,7 +323,16 @@ def plan_from_dict(doc: Any, instance: Instance) -> Plan:
                 raise InputError(f"must be a task id string, got {json.dumps(task)}",
                                  f"routes.{uav}[{k}]")
         checked[uav] = tasks
-    return Plan.from_routes(instance, checked)
+    points: dict[str, tuple[float, float]] = {}
+    if doc.get("hover_points") is not None:
+        given = _obj(doc["hover_points"], "hover_points")
+        for task, xy in given.items():
+            xy = _list(xy, f"hover_points.{task}")
+            if len(xy) != 2 or not all(isinstance(v, int | float) and not isinstance(v, bool)
+                                       and math.isfinite(v) for v in xy):
+                raise InputError("must be [x, y], two finite numbers", f"hover_points.{task}")
+            points[task] = (float(xy[0]), float(xy[1]))
+    return Plan.from_routes(instance, checked, points)
 
 
 def parse_plan(text: str, instance: Instance) -> Plan:

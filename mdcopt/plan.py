@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mdcopt.errors import InputError
 from mdcopt.instance import Instance
@@ -17,10 +17,14 @@ class Plan:
     """
 
     routes: Mapping[str, tuple[str, ...]]
+    hover_points: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    """Where the UAV hovers to collect a task's data (absent: above the task)."""
 
     @classmethod
-    def from_routes(cls, instance: Instance, routes: Mapping[str, Sequence[str]]) -> Plan:
-        """Check ``routes`` against ``instance`` and fill in the UAVs it leaves out.
+    def from_routes(cls, instance: Instance, routes: Mapping[str, Sequence[str]],
+                    hover_points: Mapping[str, Sequence[float]] | None = None) -> Plan:
+        """Check ``routes`` (and ``hover_points``) against ``instance`` and fill in the
+        UAVs it leaves out.
 
         Raises
         ------
@@ -34,7 +38,12 @@ class Plan:
                 if task not in instance.task_index:
                     raise InputError(f"unknown task {task!r}", f"routes.{uav}[{k}]")
         full = {u.id: tuple(routes.get(u.id, ())) for u in instance.uavs}
-        return cls(full)
+        points = {}
+        for task, xy in (hover_points or {}).items():
+            if task not in instance.task_index:
+                raise InputError(f"unknown task {task!r}", f"hover_points.{task}")
+            points[task] = (float(xy[0]), float(xy[1]))
+        return cls(full, points)
 
     @classmethod
     def from_indices(cls, instance: Instance, routes: Sequence[Sequence[int]]) -> Plan:
@@ -51,6 +60,15 @@ class Plan:
         """The plan in which no UAV flies."""
         return cls({u.id: () for u in instance.uavs})
 
-    def to_dict(self) -> dict[str, dict[str, list[str]]]:
-        """The plan document ``{"routes": {uav: [task, ...]}}``."""
-        return {"routes": {u: list(ts) for u, ts in self.routes.items()}}
+    def with_points(self, hover_points: Mapping[str, tuple[float, float]]) -> Plan:
+        """The same routes with these hover points."""
+        return Plan(self.routes, dict(hover_points))
+
+    def to_dict(self) -> dict[str, dict[str, list]]:
+        """The plan document ``{"routes": {uav: [task, ...]}, "hover_points": {...}}``
+        (hover points only where there are some)."""
+        doc: dict[str, dict[str, list]] = {"routes": {u: list(ts)
+                                                      for u, ts in self.routes.items()}}
+        if self.hover_points:
+            doc["hover_points"] = {t: list(xy) for t, xy in self.hover_points.items()}
+        return doc

@@ -25,7 +25,7 @@ optimal. ``violated``: the plan breaks a constraint (listed in ``violations``).
 time limit stopped a solver before it found a plan. ``error``: the solver failed.
 """
 
-CONSTRAINT_KINDS = ("coverage", "link", "deadline", "energy", "duplicate")
+CONSTRAINT_KINDS = ("coverage", "link", "deadline", "energy", "duplicate", "collection")
 
 
 def _finite_or_none(value: float | None) -> float | None:
@@ -34,7 +34,8 @@ def _finite_or_none(value: float | None) -> float | None:
     return float(value)
 
 
-UNITS = {"coverage": "m", "link": "m", "deadline": "s", "energy": "J", "duplicate": None}
+UNITS = {"coverage": "m", "link": "m", "deadline": "s", "energy": "J", "duplicate": None,
+         "collection": "m"}
 """The unit of each constraint's ``amount``."""
 
 
@@ -101,6 +102,7 @@ class Result:
     allow_drop: bool = False
     message: str = ""
     schedule: dict[str, Visit] = field(default_factory=dict)
+    hover_points: dict[str, tuple[float, float]] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -144,6 +146,8 @@ class Result:
             "unserved": self.unserved,
             "violations": [v.to_dict() for v in self.violations],
             "schedule": {task: visit.to_dict() for task, visit in self.schedule.items()},
+            **({"hover_points": {t: list(xy) for t, xy in self.hover_points.items()}}
+               if self.hover_points else {}),
             "runtime_s": self.runtime_s,
             "allow_drop": self.allow_drop,
             "message": self.message,

@@ -105,18 +105,23 @@ def format_violations(result: Result) -> list[str]:
 
 
 def format_schedule(result: Result, instance: Instance) -> str:
-    """Per task: UAV, arrival, finish, deadline and slack (deadline - finish), s."""
+    """Per task: UAV, arrival, finish, deadline and slack (deadline - finish), s; and
+    the hover point where the result has hover points."""
+    points = result.hover_points
     rows = []
     for t in instance.tasks:
         visit = result.schedule.get(t.id)
         deadline = t.deadline_s
+        where = ([f"({points[t.id][0]:,.1f}, {points[t.id][1]:,.1f})" if t.id in points
+                  else "above"] if points else [])
         if visit is None:
-            rows.append((safe(t.id), "-", "-", "-", _fmt(deadline, 2), "-"))
+            rows.append((safe(t.id), "-", "-", "-", _fmt(deadline, 2), "-", *where))
             continue
         slack = None if deadline is None else deadline - visit.finish_s
         rows.append((safe(t.id), safe(visit.uav), _fmt(visit.arrival_s, 2),
-                     _fmt(visit.finish_s, 2), _fmt(deadline, 2), _fmt(slack, 2)))
-    return table(("task", "UAV", "arrival_s", "finish_s", "deadline_s", "slack_s"), rows)
+                     _fmt(visit.finish_s, 2), _fmt(deadline, 2), _fmt(slack, 2), *where))
+    header = ("task", "UAV", "arrival_s", "finish_s", "deadline_s", "slack_s")
+    return table((*header, "hover_point_m") if points else header, rows)
 
 
 LINK_ROWS = 8

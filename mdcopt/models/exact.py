@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import TextIO
 
 import numpy as np
@@ -88,7 +89,30 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
     with ctx.budget.catch_sigint():
         ctx.event("start")
         outcome, used = _solve(ctx, model)
-    return ctx.result(outcome, used)
+    result = ctx.result(outcome, used)
+    return _close_enough(instance, result) if instance.has_collection else result
+
+
+def _close_enough(instance: Instance, result: Result) -> Result:
+    """With collection radii, the models above solve the problem with hover points at
+    the tasks: their plan is feasible here, and its hover points are refined by the
+    SOCP, but neither their bound nor a proof of infeasibility holds for hover points
+    away from the tasks, so both are dropped (a shortened-leg bound would hold;
+    ``paper/exact.md`` says how, and that it is not built yet)."""
+    from mdcopt.hover import refine
+    from mdcopt.plan import Plan
+
+    why = ("collection radius > 0: the plan's hover points are refined by the SOCP; the "
+           "models' bound and infeasibility proofs hold only for hover points above the "
+           "tasks, so none is reported")
+    if result.status in ("infeasible", "no_solution", "error") or not result.routes:
+        return replace(result, status="no_solution" if result.status == "infeasible"
+                       else result.status, bound_s=None, gap=None,
+                       message=f"{why}; {result.message}")
+    refined = refine(instance, Plan.from_routes(instance, result.routes), result.objective,
+                     method="exact")
+    return replace(refined, runtime_s=result.runtime_s + refined.runtime_s,
+                   message=f"{why}; {result.message}", extra=result.extra)
 
 
 def _check_options(objective: str, time_limit_s: float, solver: str, model: str,
