@@ -34,14 +34,19 @@ class AloneChecks:
 
 
 def alone_checks(instance: Instance, uavs: NDArray[np.intp] | None = None,
-                 tasks: NDArray[np.intp] | None = None) -> AloneChecks:
-    """The single-task checks for every pair of ``uavs`` x ``tasks`` (default: all)."""
+                 tasks: NDArray[np.intp] | None = None, shorten: bool = False) -> AloneChecks:
+    """The single-task checks for every pair of ``uavs`` x ``tasks`` (default: all);
+    with ``shorten``, the flights are to the nearest point of each task's collection
+    disc (a relaxation: no hover point is nearer). Coverage stays about the task."""
     ii = (np.arange(instance.m) if uavs is None else np.asarray(uavs))[:, None]
     jj = (np.arange(instance.n) if tasks is None else np.asarray(tasks))[None, :]
     d0 = instance.depot_distance_m(ii, jj)
+    covered = np.asarray(instance.covers(ii, jj))
+    if shorten:
+        d0 = np.maximum(0.0, d0 - instance.collection_m[jj])
     tran = instance.transmission_s[jj]
     return AloneChecks(
-        covered=np.asarray(instance.covers(ii, jj)),
+        covered=covered,
         link_direct=np.asarray(within(d0, instance.link_radius_m(ii, jj))),
         on_time=np.asarray(within(d0 / instance.speed_mps[ii] + tran, instance.deadline_s[jj])),
         charged=np.asarray(within(2 * d0 * instance.fly_energy_per_m_j[ii]
@@ -78,11 +83,13 @@ def drop_cost_s(instance: Instance) -> float:
     return 2.0 * plan_cap_s(instance) + 1.0
 
 
-def infeasibility_reason(instance: Instance) -> tuple[str, list[int]] | None:
-    """A cheap proof that some tasks cannot be served, with those tasks, or None."""
+def infeasibility_reason(instance: Instance, shorten: bool = False
+                         ) -> tuple[str, list[int]] | None:
+    """A cheap proof that some tasks cannot be served, with those tasks, or None (with
+    ``shorten``, flights to the nearest point of each collection disc)."""
     bad: dict[str, list[int]] = {}
     for tasks in task_blocks(instance.n):
-        c = alone_checks(instance, tasks=tasks)
+        c = alone_checks(instance, tasks=tasks, shorten=shorten)
         for k, j in enumerate(tasks.tolist()):
             if not c.covered[:, k].any():
                 bad.setdefault("covered by no UAV", []).append(j)
@@ -99,13 +106,18 @@ def infeasibility_reason(instance: Instance) -> tuple[str, list[int]] | None:
     return "; ".join(parts), sorted(j for js in bad.values() for j in js)
 
 
-def trivial_bound_s(instance: Instance, objective: str, tasks: list[int]) -> float:
-    """A bound every plan serving ``tasks`` meets: someone must fly to the hardest one."""
+def trivial_bound_s(instance: Instance, objective: str, tasks: list[int],
+                    shorten: bool = False) -> float:
+    """A bound every plan serving ``tasks`` meets: someone must fly to the hardest one
+    (with ``shorten``, to the nearest point of its collection disc)."""
     if not tasks:
         return 0.0
     ii = np.arange(instance.m)[:, None]
     jj = np.asarray(tasks)[None, :]
-    trip = (2 * instance.depot_distance_m(ii, jj) / instance.speed_mps[:, None]
+    d0 = instance.depot_distance_m(ii, jj)
+    if shorten:
+        d0 = np.maximum(0.0, d0 - instance.collection_m[jj])
+    trip = (2 * d0 / instance.speed_mps[:, None]
             + instance.transmission_s[jj])
     trip = np.where(instance.covers(ii, jj), trip, np.inf)
     hardest = float(trip.min(axis=0).max())

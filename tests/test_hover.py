@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import mdcopt
@@ -104,14 +106,70 @@ def test_refine_is_never_worse_than_the_centre_points(seed):
             assert refined.completion_s[u.id] <= centre.completion_s[u.id] + 1e-9
 
 
-def test_exact_with_a_radius_claims_no_bound_it_has_not_proven():
+def close_enough_truth(inst) -> float | None:
+    """The optimum by enumerating every split of the tasks between the UAVs and every
+    order, each route's hover points chosen by the SOCP (avg objective)."""
+    from mdcopt.hover import route_points
+
+    def route_time(i: int, order: tuple[int, ...]) -> float:
+        if not order:
+            return 0.0
+        points = route_points(inst, i, list(order))
+        if points is None:
+            return math.inf
+        plan = Plan.from_indices(inst, [list(order) if k == i else [] for k in range(inst.m)])
+        hover = {inst.tasks[j].id: tuple(p) for j, p in zip(order, points, strict=True)}
+        r = evaluate(inst, plan.with_points(hover), allow_drop=True)
+        bad = [v for v in r.violations if v.uav == inst.uavs[i].id]
+        return math.inf if bad else r.completion_s[inst.uavs[i].id]
+
+    n, m = inst.n, inst.m
+    best_subset: dict[tuple[int, int], float] = {}
+    for i in range(m):
+        for mask in range(1 << n):
+            tasks = [j for j in range(n) if mask >> j & 1]
+            best_subset[i, mask] = min(route_time(i, order)
+                                       for order in itertools.permutations(tasks))
+    full = (1 << n) - 1
+    if m == 1:
+        value = best_subset[0, full]
+    else:
+        value = min(best_subset[0, s] + best_subset[1, full ^ s] for s in range(1 << n))
+    return None if math.isinf(value) else value / m
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_exact_bound_and_plan_against_the_enumerated_close_enough_optimum(seed):
+    rng = np.random.default_rng(300 + seed)
+    m, n = int(rng.integers(1, 3)), int(rng.integers(3, 5))
+    uavs = [Uav(f"U{i + 1}", *map(float, rng.uniform(0, 500, 2)), speed_mps=10.0,
+                battery_j=float(rng.uniform(0.8, 1.5) * 87 * 120)) for i in range(m)]
+    tasks = [Task(f"T{j + 1}", *map(float, rng.uniform(0, 500, 2)),
+                  transmission_s=float(rng.uniform(0, 5)),
+                  deadline_s=float(rng.uniform(60, 150)) if rng.random() < 0.5 else None,
+                  collection_radius_m=float(rng.uniform(0, 60)))
+             for j in range(n)]
+    inst = make_instance(uavs, tasks, coverage_radius_m=800.0)
+    truth = close_enough_truth(inst)
+    result = solve_exact(inst, "avg", time_limit_s=3.0)
+    if truth is None:
+        assert result.status in ("infeasible", "no_solution")
+        return
+    assert result.feasible, result.message
+    assert result.bound_s is not None and result.bound_s <= truth + 1e-6
+    assert result.objective_s <= truth * 1.01 + 1e-9
+    assert result.objective_s >= truth - 1e-6
+
+
+def test_exact_with_a_radius_reports_a_shortened_leg_bound():
     inst = dataclasses.replace(io.read_instance(DATA / "golden_1.json"),
                                collection_radius_m=25.0)
-    result = solve_exact(inst, "avg", time_limit_s=30)
     centre = solve_exact(io.read_instance(DATA / "golden_1.json"), "avg", time_limit_s=30)
-    assert result.status == "feasible" and result.bound_s is None
-    assert result.objective_s < centre.objective_s
-    assert "collection radius" in result.message and result.hover_points
+    result = solve_exact(inst, "avg", time_limit_s=3.0)
+    assert result.feasible and result.objective_s < centre.objective_s
+    assert result.bound_s is not None and 0 < result.bound_s <= result.objective_s
+    assert result.extra["exact"]["shortened_legs"] and result.hover_points
+    assert result.runtime_s >= 0.9 * 3.0 or result.status == "optimal"
 
 
 def test_refine_command_and_bad_hover_points(tmp_path, capsys):

@@ -72,18 +72,29 @@ def uav_classes(instance: Instance) -> list[list[int]]:
     return list(groups.values())
 
 
-def class_data(instance: Instance, uavs: list[int]) -> ClassData:
-    """Build the class's data; tasks it cannot serve even alone are left out."""
+def class_data(instance: Instance, uavs: list[int], shorten: bool = False) -> ClassData:
+    """Build the class's data; tasks it cannot serve even alone are left out.
+
+    With ``shorten``, every leg is max(0, d - r_a - r_b) long, r the collection radii
+    of its ends (0 at the depot): no leg between hover points is shorter, so every
+    route's time and energy here are lower bounds of the real ones (a relaxation for
+    the close-enough problem; ``paper/exact.md``, section 6).
+    """
     i = uavs[0]
     v = instance.speed_mps[i]
     per_m = instance.fly_energy_per_m_j[i]
     hover = instance.hover_power_w
-    tasks = np.flatnonzero(alone_checks(instance, uavs=np.array([i])).servable[0])
+    tasks = np.flatnonzero(alone_checks(instance, uavs=np.array([i]),
+                                        shorten=shorten).servable[0])
     tran = instance.transmission_s[tasks]
     xy = instance.task_xy[tasks]
     dd = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
     link = np.asarray(instance.link_radius_m(i, tasks), dtype=float).reshape(-1)
     d0 = instance.depot_distance_m(i, tasks)
+    if shorten:
+        r = instance.collection_m[tasks]
+        dd = np.maximum(0.0, dd - r[:, None] - r[None, :])
+        d0 = np.maximum(0.0, d0 - r)
     leg_ok = within(dd, link[None, :])
     np.fill_diagonal(leg_ok, False)
     battery = float(instance.battery_j[i])

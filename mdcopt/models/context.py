@@ -61,6 +61,43 @@ class Progress:
                   f"gap {gap}", file=self.stream, flush=True)
 
 
+class RelaxedScorer:
+    """Plans scored on legs shortened by the collection radii (the relaxation of
+    :func:`mdcopt.models.classes.class_data`): what a shortened solve's models optimise.
+    These values only ever serve as bounds; reported plans are the evaluator's."""
+
+    def __init__(self, instance: Instance, objective: Objective):
+        from mdcopt.models.classes import class_data, uav_classes
+
+        self.instance, self.objective = instance, objective
+        self.data = {}
+        for c in uav_classes(instance):
+            data = class_data(instance, c, shorten=True)
+            for i in c:
+                self.data[i] = data
+
+    def score(self, routes: list[list[int]]) -> tuple[int, float] | None:
+        """(unserved, objective) of a plan on shortened legs, None if it breaks a limit."""
+        from mdcopt.models.classes import route_cost_s, route_usable
+
+        times, served = [], set()
+        for i, route in enumerate(routes):
+            if not route:
+                times.append(0.0)
+                continue
+            data = self.data[i]
+            local_of = data.local_of()
+            if any(j not in local_of or j in served for j in route):
+                return None
+            local = [local_of[j] for j in route]
+            if not route_usable(data, local):
+                return None
+            served.update(route)
+            times.append(route_cost_s(data, local))
+        value = max(times) if self.objective == "makespan" else sum(times) / len(times)
+        return self.instance.n - len(served), float(value)
+
+
 @dataclass
 class SolveContext:
     """One exact solve's state (see the module docstring)."""
@@ -79,16 +116,19 @@ class SolveContext:
     stats: dict[str, Any] = field(default_factory=dict)
     plan_source: str | None = None  # which part of the solve found the best plan
     bound_source: str | None = None  # ... and proved the best bound
+    shortened: bool = False  # legs shortened by the collection radii: a relaxation
+    candidates: list[list[list[int]]] = field(default_factory=list)  # plans kept, in order
+    _relaxed: RelaxedScorer | None = None
 
     @classmethod
     def create(cls, instance: Instance, objective: Objective, time_limit_s: float, *,
                solver: str = "appsi_highs", allow_drop: bool = False,
-               verbose: bool | TextIO = False) -> SolveContext:
+               verbose: bool | TextIO = False, shortened: bool = False) -> SolveContext:
         """A context whose budget starts now; ``verbose`` prints events to stderr (or
-        to the stream given)."""
+        to the stream given); ``shortened`` solves the relaxation on shortened legs."""
         stream = (sys.stderr if verbose is True else verbose) if verbose else None
         return cls(instance, objective, TimeBudget(time_limit_s), solver, allow_drop,
-                   Progress(stream))
+                   Progress(stream), shortened=shortened)
 
     # ----- what models report -----------------------------------------------------------
     def offer(self, routes: list[list[int]] | None, source: str) -> bool:
@@ -96,14 +136,23 @@ class SolveContext:
         plan (serving more tasks first, with drops); returns whether it was kept."""
         if routes is None:
             return False
-        scored = evaluate(self.instance, Plan.from_indices(self.instance, routes),
-                          objective=self.objective, allow_drop=self.allow_drop)
-        if not scored.feasible or scored.objective_s is None:
-            return False
-        key = (len(scored.unserved), float(scored.objective_s))
+        if self.shortened:
+            if self._relaxed is None:
+                self._relaxed = RelaxedScorer(self.instance, self.objective)
+            relaxed = self._relaxed.score(routes)
+            if relaxed is None:
+                return False
+            key = relaxed
+        else:
+            scored = evaluate(self.instance, Plan.from_indices(self.instance, routes),
+                              objective=self.objective, allow_drop=self.allow_drop)
+            if not scored.feasible or scored.objective_s is None:
+                return False
+            key = (len(scored.unserved), float(scored.objective_s))
         if self.routes is not None and key >= (self.unserved, self.value_s):
             return False
         self.routes, self.unserved, self.value_s = routes, key[0], key[1]
+        self.candidates.append(routes)
         self.plan_source = source
         self.event(f"plan ({source})")
         return True

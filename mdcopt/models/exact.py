@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import replace
 from typing import TextIO
 
 import numpy as np
@@ -84,35 +83,17 @@ def solve_exact(instance: Instance, objective: Objective = "avg", time_limit_s: 
         number, or a combination no model can honour.
     """
     _check_options(objective, time_limit_s, solver, model, allow_drop)
+    if instance.has_collection:
+        from mdcopt.models.close_enough import solve_close_enough
+
+        return solve_close_enough(instance, objective, time_limit_s, solver, allow_drop, model,
+                                  verbose)
     ctx = SolveContext.create(instance, objective, time_limit_s, solver=solver,
                               allow_drop=allow_drop, verbose=verbose)
     with ctx.budget.catch_sigint():
         ctx.event("start")
-        outcome, used = _solve(ctx, model)
-    result = ctx.result(outcome, used)
-    return _close_enough(instance, result) if instance.has_collection else result
-
-
-def _close_enough(instance: Instance, result: Result) -> Result:
-    """With collection radii, the models above solve the problem with hover points at
-    the tasks: their plan is feasible here, and its hover points are refined by the
-    SOCP, but neither their bound nor a proof of infeasibility holds for hover points
-    away from the tasks, so both are dropped (a shortened-leg bound would hold;
-    ``paper/exact.md`` says how, and that it is not built yet)."""
-    from mdcopt.hover import refine
-    from mdcopt.plan import Plan
-
-    why = ("collection radius > 0: the plan's hover points are refined by the SOCP; the "
-           "models' bound and infeasibility proofs hold only for hover points above the "
-           "tasks, so none is reported")
-    if result.status in ("infeasible", "no_solution", "error") or not result.routes:
-        return replace(result, status="no_solution" if result.status == "infeasible"
-                       else result.status, bound_s=None, gap=None,
-                       message=f"{why}; {result.message}")
-    refined = refine(instance, Plan.from_routes(instance, result.routes), result.objective,
-                     method="exact")
-    return replace(refined, runtime_s=result.runtime_s + refined.runtime_s,
-                   message=f"{why}; {result.message}", extra=result.extra)
+        outcome, used = solve_models(ctx, model)
+    return ctx.result(outcome, used)
 
 
 def _check_options(objective: str, time_limit_s: float, solver: str, model: str,
@@ -137,10 +118,10 @@ def _check_options(objective: str, time_limit_s: float, solver: str, model: str,
                           f"{solver!r}", "solver")
 
 
-def _solve(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
+def solve_models(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     """Run the models; returns the last outcome and the models that ran."""
     instance = ctx.instance
-    reason = infeasibility_reason(instance)
+    reason = infeasibility_reason(instance, ctx.shortened)
     if reason is not None:
         if not ctx.allow_drop:
             return Outcome(closed=True, infeasible=reason[0]), "checks"
@@ -148,8 +129,8 @@ def _solve(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     if instance.n == 0 or (reason is not None and len(reason[1]) == instance.n):
         ctx.offer([[] for _ in instance.uavs], "no task to serve")
         return Outcome(closed=True), "checks"
-    ctx.raise_bound(trivial_bound_s(instance, ctx.objective, list(range(instance.n))),
-                    "the farthest task")
+    ctx.raise_bound(trivial_bound_s(instance, ctx.objective, list(range(instance.n)),
+                                    ctx.shortened), "the farthest task")
     portfolio = _portfolio(ctx, model, dropped=reason is not None)
     if portfolio != ["tsp"]:
         _incumbent(ctx)
@@ -177,12 +158,14 @@ def _portfolio(ctx: SolveContext, model: str, dropped: bool) -> list[str]:
     if model != "auto":
         return [model]
     highs = ctx.solver == HIGHS
-    if highs and not ctx.allow_drop and not dropped and _is_tsp(ctx):
+    # On shortened legs only the route and arc models apply (their leg data is shortened;
+    # the TSP loop and the compact model work on the positions themselves).
+    if highs and not ctx.allow_drop and not dropped and not ctx.shortened and _is_tsp(ctx):
         return ["tsp"]
     if ctx.allow_drop or not highs:
-        return ["routes", "compact"]
+        return ["routes"] if ctx.shortened else ["routes", "compact"]
     first, second = ("arcs", "routes") if _large_classes(ctx.instance) else ("routes", "arcs")
-    return [first, second, "compact"]
+    return [first, second] if ctx.shortened else [first, second, "compact"]
 
 
 def _is_tsp(ctx: SolveContext) -> bool:

@@ -93,7 +93,7 @@ class ArcLoop:
 
     def __init__(self, ctx: SolveContext):
         self.ctx = ctx
-        self.model, self.data = build_arc_model(ctx.instance, ctx.objective)
+        self.model, self.data = build_arc_model(ctx.instance, ctx.objective, ctx.shortened)
         _add_route_count(self.model, self.data, ctx.instance.m)
         self.opt = exact_highs()
         self.arcs = list(self.model.A)

@@ -157,7 +157,7 @@ class ArcModelData:
     datas: list[ClassData]
 
 
-def build_arc_model(instance: Instance, objective: Objective = "avg"
+def build_arc_model(instance: Instance, objective: Objective = "avg", shorten: bool = False
                     ) -> tuple[pyo.ConcreteModel, ArcModelData]:
     """The arc-flow model without subtour, deadline and energy cuts (added lazily).
 
@@ -165,6 +165,8 @@ def build_arc_model(instance: Instance, objective: Objective = "avg"
     ----------
     instance, objective
         The problem and ``"avg"`` or ``"makespan"``.
+    shorten
+        Legs shortened by the collection radii (:func:`class_data`): a relaxation.
 
     Returns
     -------
@@ -173,7 +175,7 @@ def build_arc_model(instance: Instance, objective: Objective = "avg"
         model is instance task ``j``; node ``b`` of class c is its local task b - 1).
     """
     classes = arc_classes(instance, objective)
-    datas = [class_data(instance, c) for c in classes]
+    datas = [class_data(instance, c, shorten) for c in classes]
     arcs = _arcs(datas)
     model = pyo.ConcreteModel(name="arc_cuts")
     model.C = pyo.RangeSet(0, len(classes) - 1, doc="UAV classes")

@@ -52,7 +52,7 @@ class RouteModel:
         single-task routes and the incumbent's routes as first columns."""
         instance = ctx.instance
         classes = uav_classes(instance)
-        datas = [class_data(instance, c) for c in classes]
+        datas = [class_data(instance, c, ctx.shortened) for c in classes]
         pricers = [ClassPricer(d, k, ctx.budget) for k, d in enumerate(datas)]
         for c, p in zip(classes, pricers, strict=True):
             ctx.note(f"class {c[0] + 1}: {p.data.size} tasks, {p.method}")
