@@ -167,6 +167,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--noise-w", type=float, default=1e-13)
     p.add_argument("--interference-w", type=float, default=5e-13)
     p.add_argument("--gain-form", choices=("friis", "paper"), default="friis")
+    p.add_argument("--collection-radius-m", type=float, default=0.0,
+                   help="hover points within this distance of each task (default 0: above it)")
     p.add_argument("--name", help="instance name (default: family and seed)")
 
     p = sub.add_parser("info", help="print an instance's figures")
@@ -193,6 +195,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="complete an interrupted sweep")
     p.add_argument("--no-gap-curve", action="store_true",
                    help="skip the gap-versus-n curve (n = 5 ... 30)")
+    p.add_argument("--no-collection", action="store_true",
+                   help="skip the collection-radius family (0 / 25 / 50 / 100 m, not in the "
+                        "paper)")
     p.add_argument("--no-report", action="store_true", help="do not write summary and figures")
 
     p = sub.add_parser("bench", help="run methods on instance files or folders, with gaps",
@@ -267,7 +272,7 @@ def _config(args: argparse.Namespace) -> ScenarioConfig:
         coverage_radius_m=args.coverage_radius_m, comm_radius_m=args.comm_radius_m,
         sinr_threshold_db=args.sinr_threshold_db, battery_j=args.battery_j,
         battery_margin=args.battery_margin, deadline_slack=args.deadline_slack,
-        channel=channel, energy=energy)
+        channel=channel, energy=energy, collection_radius_m=args.collection_radius_m)
 
 
 def _print_result(result: Result, instance: Instance, args: argparse.Namespace) -> None:
@@ -412,7 +417,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                              "reproduce")
     overrides = {"seeds": args.seeds, "methods": methods, "time_limit_s": args.time_limit,
                  "ortools_s": args.ortools_time, "tasks": args.tasks, "workers": args.workers,
-                 "dask": args.dask, "resume": args.resume, "gap_curve": not args.no_gap_curve}
+                 "dask": args.dask, "resume": args.resume, "gap_curve": not args.no_gap_curve,
+                 "collection": not args.no_collection}
     if args.quick:
         config = SweepConfig.quick(**overrides)
     else:

@@ -87,8 +87,12 @@ class ScenarioConfig:
     deadline_slack: str = "1-2"
     channel: Channel = field(default_factory=Channel)
     energy: EnergyModel = field(default_factory=ConstantEnergy)
+    collection_radius_m: float = 0.0  # hover points within this distance (0: above)
 
     def __post_init__(self) -> None:
+        if not 0 <= self.collection_radius_m <= 1e6:
+            raise InputError(f"must be between 0 and 1e6 m, got {self.collection_radius_m}",
+                             "collection_radius_m")
         if not 0 <= self.tasks <= MAX_TASKS:
             raise InputError(f"must be 0-{MAX_TASKS:,}, got {self.tasks}", "tasks")
         if not 1 <= self.uavs <= MAX_UAVS:
@@ -297,7 +301,8 @@ def generate(seed: int, config: ScenarioConfig | None = None, name: str | None =
             for j, t in enumerate(task_list)
         )
     instance = Instance(label, uav_list, task_list, coverage, cfg.comm_radius_m,
-                        cfg.sinr_threshold_db, cfg.channel, cfg.energy)
+                        cfg.sinr_threshold_db, cfg.channel, cfg.energy,
+                        collection_radius_m=cfg.collection_radius_m)
     _check_single_task_service(instance)
     if cfg.battery_j in (AUTO, None):
         check = evaluate(instance, witness)

@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.patches import Circle
 
@@ -26,7 +27,8 @@ def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
     """Route map: tasks, depots, coverage circles and one colour per UAV's route.
 
     Tasks the plan leaves unserved are drawn as open markers; tasks with a violation
-    are ringed in red. With ``labels``, task ids stand beside their points (up to
+    are ringed in red; collection discs are grey circles and hover points crosses, the
+    routes running through them. With ``labels``, task ids stand beside their points (up to
     :data:`LABEL_MAX_TASKS` tasks), depot ids beside the depots, and each ringed task
     names the constraint it breaks (an energy violation is named at the UAV's depot).
     """
@@ -36,18 +38,27 @@ def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
     xy = instance.task_xy
     served = {t for route in result.routes.values() for t in route}
     broken = {v.task for v in result.violations if v.task}
+    points = result.hover_points
+    radius = instance.collection_m
+    for j in np.flatnonzero(radius > 0).tolist():
+        ax.add_patch(Circle(tuple(xy[j]), radius[j], fill=False, color="0.55", lw=0.5,
+                            alpha=0.7))
     for i, u in enumerate(instance.uavs):
         c = colours(i % colours.N)
         route = [instance.task_index[t] for t in result.routes.get(u.id, [])]
+        stops = np.array([points.get(instance.tasks[j].id, tuple(xy[j])) for j in route],
+                         dtype=float).reshape(-1, 2)
         if coverage and math.isfinite(instance.coverage_m[i]):
             ax.add_patch(Circle((u.x, u.y), instance.coverage_m[i], color=c, alpha=0.06, lw=0))
             ax.add_patch(Circle((u.x, u.y), instance.coverage_m[i], fill=False, color=c,
                                 alpha=0.4, lw=0.8, ls="--"))
         if route:
-            px = [u.x, *xy[route, 0], u.x]
-            py = [u.y, *xy[route, 1], u.y]
+            px = [u.x, *stops[:, 0], u.x]
+            py = [u.y, *stops[:, 1], u.y]
             ax.plot(px, py, "-", color=c, lw=1.2, label=f"{u.id} ({len(route)} tasks)")
             ax.plot(xy[route, 0], xy[route, 1], "o", color=c, ms=4)
+            if points:
+                ax.plot(stops[:, 0], stops[:, 1], "x", color=c, ms=4, mew=1.0)
         ax.plot(u.x, u.y, "s", color=c, ms=9, mec="black")
     for j, t in enumerate(instance.tasks):
         if t.id not in served:

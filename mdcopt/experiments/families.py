@@ -27,11 +27,13 @@ class Cell:
     distribution: str = "random"
     uavs: int = 4
     tasks: int | None = None  # None: the sweep's n
+    collection_radius_m: float = 0.0
 
     def config(self, tasks: int) -> ScenarioConfig:
         """The scenario's parameters."""
         return ScenarioConfig(tasks=self.tasks or tasks, uavs=self.uavs, takeoff=self.takeoff,
-                              distribution=self.distribution, hover=self.hover)
+                              distribution=self.distribution, hover=self.hover,
+                              collection_radius_m=self.collection_radius_m)
 
 
 CELLS: tuple[Cell, ...] = (
@@ -53,6 +55,12 @@ GAP_CURVE_N = (5, 10, 15, 20, 25, 30)
 GAP_CURVE: tuple[Cell, ...] = tuple(Cell("gap-vs-n", str(n), tasks=n) for n in GAP_CURVE_N)
 """Not in the paper: each heuristic's gap to the optimum against n (m = 4, corners)."""
 
+COLLECTION_RADII_M = (0.0, 25.0, 50.0, 100.0)
+COLLECTION: tuple[Cell, ...] = tuple(Cell("collection", f"{r:g}", collection_radius_m=r)
+                                     for r in COLLECTION_RADII_M)
+"""Not in the paper: hover points within a collection radius (corners, n = 50). The four
+radii share their scenarios (one seed stream), so the optimum's shortening is paired."""
+
 PAPER_REDUCTIONS: dict[tuple[str, str], tuple[float, float]] = {
     ("hover", "none"): (19.7, 19.9), ("hover", "0-5"): (24.2, 25.5),
     ("hover", "10-30"): (10.9, 13.6),
@@ -69,6 +77,8 @@ SEED_STRIDE = 1000
 
 
 def cell_seed(cell: Cell, seed: int) -> int:
-    """The generator seed of a cell's ``seed``-th scenario."""
-    cells = (*CELLS, *GAP_CURVE)
-    return cells.index(cell) * SEED_STRIDE + seed
+    """The generator seed of a cell's ``seed``-th scenario (the collection cells share
+    the stream of the first of them)."""
+    cells = (*CELLS, *GAP_CURVE, COLLECTION[0])
+    first = COLLECTION[0] if cell in COLLECTION else cell
+    return cells.index(first) * SEED_STRIDE + seed

@@ -16,7 +16,13 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from mdcopt.experiments.families import CELLS, GAP_CURVE, PAPER_REDUCTIONS, cell_seed
+from mdcopt.experiments.families import (
+    CELLS,
+    COLLECTION,
+    GAP_CURVE,
+    PAPER_REDUCTIONS,
+    cell_seed,
+)
 from mdcopt.experiments.results import read_rows
 from mdcopt.generator import generate
 from mdcopt.plan import Plan
@@ -177,6 +183,7 @@ def summary_markdown(df: pd.DataFrame) -> str:
             cols = _gap_cells(part, [m for m in methods if m != "exact"], "gap_to_best_bound")
             lines.append(f"| {n_txt} | {int((ex.status == 'optimal').sum())}/{len(ex)} | "
                          + " | ".join(cols) + " |")
+    lines += collection_markdown(df, methods)
     lines += [
         "",
         "## Constraints the literal algorithms broke",
@@ -270,6 +277,7 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
+    written += collection_maps(df, out)
     for family, title in FAMILY_TITLES.items():
         part = df[df.family == family]
         if part.empty:
@@ -338,6 +346,73 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
         plt.close(fig)
         written.append(path)
     return written
+
+
+def collection_maps(df: pd.DataFrame, out: Path) -> list[Path]:
+    """The exact solver's routes of seed 0 for each collection radius, with the discs and
+    the hover points (the SOCP's, recomputed from the routes: results.csv keeps routes)."""
+    import matplotlib.pyplot as plt
+
+    from mdcopt.hover import refine
+    from mdcopt.plotting import plot_routes
+
+    written = []
+    for c in COLLECTION:
+        part = df[(df.family == c.family) & (df.cell == c.cell) & (df.method == "exact")]
+        if part.empty:
+            continue
+        row = part.sort_values("seed").iloc[0]
+        instance = generate(cell_seed(c, int(row.seed)), c.config(int(row.n)))
+        result = refine(instance, Plan.from_routes(instance, json.loads(row.routes)),
+                        method="exact")
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+        plot_routes(instance, result, ax=ax)
+        ax.set_title(f"exact, collection radius {c.cell} m\navg completion "
+                     f"{result.avg_completion_s:.1f} s", fontsize=9)
+        path = out / f"routes_collection_{c.cell}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def collection_markdown(df: pd.DataFrame, methods: list[str]) -> list[str]:
+    """The collection family's section: how much each radius shortens the best plan, and
+    each heuristic's % above it (the heuristics hover above the tasks)."""
+    part = df[df.family == "collection"]
+    if part.empty:
+        return []
+    ex = part[part.method == "exact"].set_index(["cell", "seed"])
+    if ex.empty:
+        return []
+    base = ex.xs("0", level="cell")["objective_s"] if "0" in set(part.cell) else None
+    lines = ["", "### Hover points within a collection radius (not in the paper)", "",
+             "Corners, random tasks, hover 0-5 s, n as above; the four radii share their "
+             "scenarios. The exact solver chooses hover points (bound from the route and arc "
+             "models on legs shortened by the radii); the heuristics hover above the tasks. "
+             "Shorter: 100 (exact at 0 m - exact at r) / exact at 0 m, per seed; % above: "
+             "100 (heuristic - exact) / exact, mean over seeds.", "",
+             "| radius m | exact optimal | exact avg s | shorter than 0 m % | "
+             + " | ".join(f"{m} % above exact" for m in methods if m != "exact") + " |",
+             "|---|---|---|---|" + "---|" * len([m for m in methods if m != "exact"])]
+    for c in COLLECTION:
+        if c.cell not in set(ex.index.get_level_values("cell")):
+            continue
+        mine = ex.xs(c.cell, level="cell")
+        shorter = ("-" if base is None else
+                   _fmt(*mean_ci(100 * (base - mine["objective_s"]) / base)[:2]))
+        cols = []
+        for m in methods:
+            if m == "exact":
+                continue
+            h = part[(part.cell == c.cell) & (part.method == m)].set_index("seed")
+            pct = 100 * (h["objective_s"] - mine["objective_s"]) / mine["objective_s"]
+            cols.append(_fmt(*mean_ci(pct)[:2]))
+        lines.append(f"| {c.cell} | {int((mine.status == 'optimal').sum())}/{len(mine)} | "
+                     f"{mine['objective_s'].mean():.2f} | {shorter} | " + " | ".join(cols)
+                     + " |")
+    return lines
 
 
 def report(directory: Path) -> Path:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from mdcopt.evaluator import no_plan_result
-from mdcopt.experiments.families import CELLS, GAP_CURVE, Cell, cell_seed
+from mdcopt.experiments.families import CELLS, COLLECTION, GAP_CURVE, Cell, cell_seed
 from mdcopt.experiments.results import REPRODUCE, key_of, read_rows
 from mdcopt.experiments.runner import run_jobs
 from mdcopt.generator import generate
@@ -40,6 +40,7 @@ class SweepConfig:
     dask: str | None = None
     resume: bool = False
     gap_curve: bool = True
+    collection: bool = True
 
     @classmethod
     def quick(cls, **overrides: Any) -> SweepConfig:
@@ -64,7 +65,8 @@ class Job:
 
 def cells(config: SweepConfig) -> tuple[Cell, ...]:
     """The paper's 12 cells, and the gap-versus-n curve's where asked for."""
-    return (*CELLS, *GAP_CURVE) if config.gap_curve else CELLS
+    return (*CELLS, *(GAP_CURVE if config.gap_curve else ()),
+            *(COLLECTION if config.collection else ()))
 
 
 def plan_jobs(config: SweepConfig, done: list[dict[str, str]]) -> list[Job]:
@@ -144,6 +146,7 @@ def write_run_config(out: Path, config: SweepConfig) -> None:
     doc = {"tasks": config.tasks, "time_limit_s": config.time_limit_s,
            "ortools_s": config.ortools_s, "seeds": config.seeds,
            "methods": list(config.methods), "gap_curve": config.gap_curve,
+           "collection": config.collection,
            "mdcopt_version": __version__}
     write_text_atomic(out / RUN_FILE, dumps(doc))
 

@@ -18,7 +18,7 @@ from mdcopt.experiments.results import ResultsWriter, key_of, read_rows, repair
 from mdcopt.experiments.sweep import SweepConfig, plan_jobs
 
 SMALL = ["--tasks", "6", "--methods", "sc-mdc-ta,cd-mdc-ta,exact", "--time-limit", "5",
-         "--no-gap-curve", "--workers", "2"]
+         "--no-gap-curve", "--no-collection", "--workers", "2"]
 
 
 def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
@@ -49,16 +49,16 @@ def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
 
 def test_existing_results_need_resume(tmp_path, capsys):
     out = tmp_path / "s"
-    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--no-report", "--methods",
-                 "cd-mdc-ta", "--tasks", "4", "--no-gap-curve", "--workers", "1"]) == 0
-    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--no-report", "--methods",
-                 "cd-mdc-ta", "--tasks", "4", "--no-gap-curve", "--workers", "1"]) == 2
+    args = ["--seeds", "1", "--no-report", "--methods", "cd-mdc-ta", "--tasks", "4",
+            "--no-gap-curve", "--no-collection", "--workers", "1"]
+    assert main(["reproduce", "--out", str(out), *args]) == 0
+    assert main(["reproduce", "--out", str(out), *args]) == 2
     assert "--resume" in capsys.readouterr().err
 
 
 def test_dask_local_gives_the_same_rows(tmp_path):
     args = ["--seeds", "1", "--tasks", "5", "--methods", "sc-mdc-ta,cd-mdc-ta",
-            "--no-gap-curve", "--workers", "2", "--no-report"]
+            "--no-gap-curve", "--no-collection", "--workers", "2", "--no-report"]
     assert main(["reproduce", "--out", str(tmp_path / "pool"), *args]) == 0
     assert main(["reproduce", "--out", str(tmp_path / "dask"), "--dask", "local", *args]) == 0
 
@@ -74,7 +74,7 @@ def test_report_rebuilds_everything_from_the_csv(tmp_path):
     out = tmp_path / "r"
     assert main(["reproduce", "--out", str(out), "--seeds", "2", "--tasks", "6", "--methods",
                  "sc-mdc-ta,cd-mdc-ta,exact", "--time-limit", "5", "--workers", "2",
-                 "--no-report"]) == 0
+                 "--no-collection", "--no-report"]) == 0
     assert main(["report", str(out)]) == 0
     summary = (out / "summary.md").read_text()
     assert "| hover | 0-5 | 24.2 |" in summary and "| uavs | 3 | -4.6 |" in summary
@@ -133,3 +133,22 @@ def test_a_failing_method_becomes_an_error_row(monkeypatch):
                                                 5.0, 1.0))}
     assert rows["broken"]["status"] == "error"
     assert rows["cd-mdc-ta"]["status"] in ("feasible", "violated")
+
+
+def test_collection_family_shares_scenarios_and_reports_the_shortening(tmp_path):
+    from mdcopt.experiments.families import COLLECTION, cell_seed
+
+    assert len({cell_seed(c, 3) for c in COLLECTION}) == 1
+    assert [c.config(50).collection_radius_m for c in COLLECTION] == [0.0, 25.0, 50.0, 100.0]
+    out = tmp_path / "c"
+    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--tasks", "5", "--methods",
+                 "cd-mdc-ta,exact", "--time-limit", "2", "--no-gap-curve",
+                 "--workers", "2"]) == 0
+    rows = [r for r in read_rows(out / "results.csv") if r["family"] == "collection"]
+    assert {r["cell"] for r in rows} == {"0", "25", "50", "100"}
+    exact = {r["cell"]: float(r["objective_s"]) for r in rows if r["method"] == "exact"}
+    # A larger radius can only shorten the optimum (the solver's plans, up to its gap).
+    assert exact["100"] <= exact["0"] + 1e-6 and exact["50"] <= exact["0"] + 1e-6
+    summary = (out / "summary.md").read_text()
+    assert "Hover points within a collection radius" in summary
+    assert (out / "figures" / "routes_collection_50.png").exists()
