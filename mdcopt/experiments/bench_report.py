@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mdcopt.experiments.report import METHOD_ORDER
+from mdcopt.experiments.report import METHOD_ORDER, save_figure
 
 FEASIBLE = ("optimal", "feasible")
 
@@ -149,10 +149,7 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
     ax.set_ylim(-0.02, 1.02)
     ax.set_title("Performance profile", fontsize=10)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    profile = out / "performance_profile.png"
-    fig.savefig(profile, dpi=110)
-    plt.close(fig)
+    profile = save_figure(fig, out / "performance_profile.png")
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     gaps = with_bests(df)
     for m in rho:
@@ -164,8 +161,4 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
     ax.set_ylabel("fraction of instances")
     ax.set_title("Gap ECDF", fontsize=10)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    ecdf = out / "gap_ecdf.png"
-    fig.savefig(ecdf, dpi=110)
-    plt.close(fig)
-    return [profile, ecdf]
+    return [profile, save_figure(fig, out / "gap_ecdf.png")]

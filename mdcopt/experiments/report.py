@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -253,8 +254,6 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from mdcopt.plotting import plot_routes
-
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     methods = [m for m in METHOD_ORDER if m in set(df.method)]
@@ -268,15 +267,9 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
         from mdcopt.evaluator import evaluate
 
         result = evaluate(instance, plan, method="sc-mdc-ta")
-        fig, ax = plt.subplots(figsize=(5.5, 5.5))
-        plot_routes(instance, result, ax=ax)
-        ax.set_title(f"SC-MDC-TA, {FAMILY_TITLES[c.family].lower()}: {c.cell}\n"
-                     f"avg completion {result.avg_completion_s:.1f} s", fontsize=9)
-        path = out / f"routes_{c.family}_{c.cell}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(route_map(instance, result, f"SC-MDC-TA, "
+                                 f"{FAMILY_TITLES[c.family].lower()}: {c.cell}",
+                                 out / f"routes_{c.family}_{c.cell}.png"))
     written += collection_maps(df, out)
     for family, title in FAMILY_TITLES.items():
         part = df[df.family == family]
@@ -300,11 +293,7 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
             ax.set_ylabel(label)
             ax.set_title(title, fontsize=10)
         axes[0].legend(fontsize=7)
-        fig.tight_layout()
-        path = out / f"{family}_means.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out / f"{family}_means.png"))
 
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
         for ax, col, label in ((axes[0], "objective_s", "average completion time (s)"),
@@ -319,11 +308,7 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
             ax.set_ylabel(label)
             ax.set_title(f"{title}: SC-MDC-TA vs CD-MDC-TA over seeds", fontsize=10)
             ax.tick_params(axis="x", labelsize=7)
-        fig.tight_layout()
-        path = out / f"{family}_boxplots.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out / f"{family}_boxplots.png"))
     curve = df[df.family == "gap-vs-n"]
     if not curve.empty:
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -340,21 +325,14 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
         ax.set_ylabel("gap to the best proven bound (%)")
         ax.set_title("Heuristics against the optimum", fontsize=10)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = out / "gap_vs_n.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out / "gap_vs_n.png"))
     return written
 
 
 def collection_maps(df: pd.DataFrame, out: Path) -> list[Path]:
     """The exact solver's routes of seed 0 for each collection radius, with the discs and
     the hover points (the SOCP's, recomputed from the routes: results.csv keeps routes)."""
-    import matplotlib.pyplot as plt
-
     from mdcopt.hover import refine
-    from mdcopt.plotting import plot_routes
 
     written = []
     for c in COLLECTION:
@@ -365,16 +343,31 @@ def collection_maps(df: pd.DataFrame, out: Path) -> list[Path]:
         instance = generate(cell_seed(c, int(row.seed)), c.config(int(row.n)))
         result = refine(instance, Plan.from_routes(instance, json.loads(row.routes)),
                         method="exact")
-        fig, ax = plt.subplots(figsize=(5.5, 5.5))
-        plot_routes(instance, result, ax=ax)
-        ax.set_title(f"exact, collection radius {c.cell} m\navg completion "
-                     f"{result.avg_completion_s:.1f} s", fontsize=9)
-        path = out / f"routes_collection_{c.cell}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(route_map(instance, result, f"exact, collection radius {c.cell} m",
+                                 out / f"routes_collection_{c.cell}.png"))
     return written
+
+
+def route_map(instance: Any, result: Any, title: str, path: Path) -> Path:
+    """One route map (labelled, :func:`mdcopt.plotting.plot_routes`) saved to ``path``."""
+    import matplotlib.pyplot as plt
+
+    from mdcopt.plotting import plot_routes
+
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    plot_routes(instance, result, ax=ax)
+    ax.set_title(f"{title}\navg completion {result.avg_completion_s:.1f} s", fontsize=9)
+    return save_figure(fig, path)
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Lay out, save (110 dpi) and close a figure; returns its path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def collection_markdown(df: pd.DataFrame, methods: list[str]) -> list[str]:
