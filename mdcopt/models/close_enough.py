@@ -6,8 +6,9 @@
   with deadlines and battery checked on them: every real plan's image is feasible
   there at no more cost, so their optimum (or proven bound) bounds the close-enough
   optimum. If the shortened problem has no plan, neither has the real one.
-* **Upper bound.** The plans the shortened solve found (its optimum, OR-Tools' plan),
-  each with its hover points refined by the SOCP of :mod:`mdcopt.hover`; then, while
+* **Upper bound.** The plans the shortened solve found (its optimum, OR-Tools' plan) and
+  the optimum with hover points above the tasks (a third of the time left), each with
+  its hover points refined by the SOCP of :mod:`mdcopt.hover`; then, while
   that improves and time remains, the routing is solved again with the refined points
   as fixed task positions, and its routes refined again.
 * **Status.** ``optimal`` only when the bound meets the refined objective (1e-9); else
@@ -59,11 +60,30 @@ def solve_close_enough(instance: Instance, objective: Objective, time_limit_s: f
                                   runtime_s=overall.elapsed_s(),
                                   message=f"infeasible: {why} (on the shortened legs, so for "
                                           "any hover points)")
-        best = _best_refined(instance, objective, allow_drop, ctx.candidates)
+        candidates = [*ctx.candidates, *_centre_optimum(instance, objective, allow_drop,
+                                                        overall)]
+        best = _best_refined(instance, objective, allow_drop, candidates)
         if best is None:
             best = _toward_depots(instance, objective, allow_drop, overall)
         best = _alternate(instance, objective, allow_drop, best, overall)
     return _result(instance, objective, allow_drop, best, bound, overall, ctx, used)
+
+
+def _centre_optimum(instance: Instance, objective: Objective, allow_drop: bool,
+                    overall: TimeBudget) -> list[list[list[int]]]:
+    """The routes of the problem with hover points above the tasks (radius 0), solved
+    with a third of the time left: one more plan to refine."""
+    from mdcopt.models.exact import solve_exact
+
+    if overall.left_s() <= 1.0:
+        return []
+    centre = dataclasses.replace(instance, collection_radius_m=0.0, tasks=tuple(
+        dataclasses.replace(t, collection_radius_m=None) for t in instance.tasks))
+    result = solve_exact(centre, objective, time_limit_s=overall.left_s() / 3,
+                         allow_drop=allow_drop)
+    if not result.feasible:
+        return []
+    return [[[instance.task_index[t] for t in result.routes[u.id]] for u in instance.uavs]]
 
 
 def _bound(ctx: SolveContext, closed: bool) -> float | None:
@@ -95,7 +115,7 @@ def _better(a: Result | None, b: Result) -> bool:
 def _best_refined(instance: Instance, objective: Objective, allow_drop: bool,
                   candidates: list[list[list[int]]]) -> Result | None:
     best = None
-    for routes in candidates[-3:]:  # the best few the shortened solve accepted
+    for routes in candidates[-4:]:  # the centre optimum and the shortened solve's best
         result = _refined(instance, objective, allow_drop, routes)
         if _better(best, result):
             best = result
