@@ -79,11 +79,18 @@ def _centre_optimum(instance: Instance, objective: Objective, allow_drop: bool,
         return []
     centre = dataclasses.replace(instance, collection_radius_m=0.0, tasks=tuple(
         dataclasses.replace(t, collection_radius_m=None) for t in instance.tasks))
-    result = solve_exact(centre, objective, time_limit_s=overall.left_s() / 3,
-                         allow_drop=allow_drop)
+    result = _nested(solve_exact(centre, objective, time_limit_s=overall.left_s() / 3,
+                                 allow_drop=allow_drop), overall)
     if not result.feasible:
         return []
     return [[[instance.task_index[t] for t in result.routes[u.id]] for u in instance.uavs]]
+
+
+def _nested(result: Result, overall: TimeBudget) -> Result:
+    """A nested exact solve caught the Ctrl-C meant for the whole solve: pass it on."""
+    if result.extra.get("exact", {}).get("interrupted"):
+        overall.interrupt()
+    return result
 
 
 def _bound(ctx: SolveContext, closed: bool) -> float | None:
@@ -129,8 +136,9 @@ def _alternate(instance: Instance, objective: Objective, allow_drop: bool,
     from mdcopt.models.exact import solve_exact
 
     while best is not None and best.hover_points and overall.left_s() > 1.0:
-        rerouted = solve_exact(_moved(instance, best), objective,
-                               time_limit_s=max(0.5, overall.left_s() / 2), allow_drop=allow_drop)
+        rerouted = _nested(solve_exact(_moved(instance, best), objective,
+                                       time_limit_s=max(0.5, overall.left_s() / 2),
+                                       allow_drop=allow_drop), overall)
         candidate = _rerouted(instance, objective, allow_drop, rerouted.routes)
         if candidate is None or not _improves(best, candidate):
             break
@@ -190,8 +198,9 @@ def _toward_depots(instance: Instance, objective: Objective, allow_drop: bool,
         x, y = xy[j] + step * gap[k]
         tasks.append(dataclasses.replace(t, x=float(x), y=float(y), collection_radius_m=None))
     moved = dataclasses.replace(instance, tasks=tuple(tasks), collection_radius_m=0.0)
-    rerouted = solve_exact(moved, objective, time_limit_s=max(0.5, overall.left_s() / 2),
-                           allow_drop=allow_drop)
+    rerouted = _nested(solve_exact(moved, objective,
+                                   time_limit_s=max(0.5, overall.left_s() / 2),
+                                   allow_drop=allow_drop), overall)
     candidate = _rerouted(instance, objective, allow_drop, rerouted.routes
                           if rerouted.feasible else None)
     return candidate if candidate is not None and candidate.feasible else None

@@ -190,12 +190,13 @@ def test_budget_never_hands_out_a_time_that_is_not_positive():
     assert budget.left_s() == 0.0
 
 
-@pytest.mark.parametrize("model,after_s", [("auto", 4.0), ("compact", 5.0)])
-def test_ctrl_c_returns_the_best_plan_with_exit_130(tmp_path, model, after_s):
+@pytest.mark.parametrize("model,after_s,radius", [("auto", 4.0, 0.0), ("compact", 5.0, 0.0),
+                                                  ("auto", 8.0, 50.0)])
+def test_ctrl_c_returns_the_best_plan_with_exit_130(tmp_path, model, after_s, radius):
     path = tmp_path / "inst.json"
     tasks = 50 if model == "auto" else 20
     path.write_text(io.dumps(io.instance_to_dict(generate(
-        500, ScenarioConfig(tasks=tasks, takeoff="edge")))))
+        500, ScenarioConfig(tasks=tasks, takeoff="edge", collection_radius_m=radius)))))
     proc = subprocess.Popen([sys.executable, "-m", "mdcopt", "solve", str(path), "--exact",
                              "--model", model, "--time-limit", "120", "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
