@@ -225,8 +225,6 @@ def _result(instance: Instance, objective: Objective, allow_drop: bool, best: Re
         return no_plan_result(instance, objective=objective, method="exact",
                               status="no_solution", allow_drop=allow_drop, runtime_s=runtime,
                               message=f"no plan found ({stopped or 'search ended'}); {note}")
-    if bound is not None and best.objective_s is not None:
-        bound = min(bound, best.objective_s)
     plan = Plan.from_routes(instance, best.routes, best.hover_points)
     result = evaluate(instance, plan, objective=objective, method="exact",
                       allow_drop=allow_drop, bound_s=bound, proven_optimal=bound is not None,
