@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from mdcopt.evaluator import evaluate
+from mdcopt.evaluator import evaluate, score_route
 from mdcopt.instance import Instance
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
@@ -121,22 +121,19 @@ def refine(instance: Instance, plan: Plan, objective: Objective = "avg",
         if found is None:
             notes.append(f"{u.id}: no hover points meet every limit (kept as given)")
             continue
-        candidate = dict(points)
-        candidate.update({instance.tasks[j].id: (float(x), float(y))
-                          for j, (x, y) in zip(route, found, strict=True)})
-        if _route_better(instance, plan, points, candidate, u.id, objective):
-            points = candidate
+        given = np.array([points.get(instance.tasks[j].id, tuple(instance.task_xy[j]))
+                          for j in route], dtype=float)
+        if _route_better(instance, i, route, given, found):
+            points.update({instance.tasks[j].id: (float(x), float(y))
+                           for j, (x, y) in zip(route, found, strict=True)})
     refined = plan.with_points(points)
     return evaluate(instance, refined, objective=objective, method=method,
                     runtime_s=time.perf_counter() - start, message="; ".join(notes))
 
 
-def _route_better(instance: Instance, plan: Plan, before: dict, after: dict, uav: str,
-                  objective: Objective) -> bool:
-    """Whether ``after``'s points give ``uav`` a route that breaks no more and is no
-    slower than ``before``'s."""
-    def score(points: dict) -> tuple[int, float]:
-        r = evaluate(instance, plan.with_points(points), objective=objective, allow_drop=True)
-        return sum(1 for v in r.violations if v.uav == uav), r.completion_s[uav]
-
-    return score(after) <= score(before)
+def _route_better(instance: Instance, uav: int, route: list[int], before: np.ndarray,
+                  after: np.ndarray) -> bool:
+    """Whether hover points ``after`` give UAV ``uav``'s route no more violations and no
+    longer a completion time than ``before`` (both (k, 2), m)."""
+    old, new = (score_route(instance, uav, route, points) for points in (before, after))
+    return (len(new.violations), new.completion_s) <= (len(old.violations), old.completion_s)

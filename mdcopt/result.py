@@ -22,7 +22,8 @@ that breaks no constraint and serves every task (or drop is allowed), not proven
 optimal. ``violated``: the plan breaks a constraint (listed in ``violations``).
 ``incomplete``: no violation, but tasks are unserved and dropping was not allowed.
 ``infeasible``: the instance is proven to have no feasible plan. ``no_solution``: a
-time limit stopped a solver before it found a plan. ``error``: the solver failed.
+time limit stopped a solver before it found a plan. ``error``: the solver failed (or an
+exact search ended before its limit with neither a plan nor a proof).
 """
 
 CONSTRAINT_KINDS = ("coverage", "link", "deadline", "energy", "duplicate", "collection")

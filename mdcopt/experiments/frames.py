@@ -9,12 +9,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from mdcopt.experiments.results import read_rows, table_of
+from mdcopt.experiments.results import TABLES, read_rows, table_of
 from mdcopt.result import Result
 
-INT_COLUMNS = ("seed", "n", "m", "violations", "unserved")
-FLOAT_COLUMNS = ("objective_s", "avg_completion_s", "makespan_s", "energy_j", "bound_s",
-                 "gap", "gap_to_best_bound", "pct_above_best_known", "runtime_s")
+INT_COLUMNS = {c for t in TABLES for c in t.ints}
+FLOAT_COLUMNS = {c for t in TABLES for c in t.numbers} | {"avg_completion_s", "gap"}
+"""The tables' typed columns, and the two of :meth:`Result.to_row` they do not have."""
 
 
 def _typed(df: pd.DataFrame) -> pd.DataFrame:

@@ -28,7 +28,7 @@ from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate, no_plan_result
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeBudget
-from mdcopt.models.context import Progress, SolveContext
+from mdcopt.models.context import SolveContext
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
 
@@ -221,9 +221,10 @@ def _result(instance: Instance, objective: Objective, allow_drop: bool, best: Re
     stopped = "interrupted" if overall.interrupted else "time limit" if overall.expired else ""
     note = (f"hover points within the collection radii; bound from the {used} model(s) on "
             "legs shortened by the radii")
-    if best is None:
+    if best is None:  # no_solution only when the limit stopped the search
         return no_plan_result(instance, objective=objective, method="exact",
-                              status="no_solution", allow_drop=allow_drop, runtime_s=runtime,
+                              status="no_solution" if stopped else "error",
+                              allow_drop=allow_drop, runtime_s=runtime,
                               message=f"no plan found ({stopped or 'search ended'}); {note}")
     plan = Plan.from_routes(instance, best.routes, best.hover_points)
     result = evaluate(instance, plan, objective=objective, method="exact",
@@ -231,13 +232,12 @@ def _result(instance: Instance, objective: Objective, allow_drop: bool, best: Re
                       runtime_s=runtime)
     head = ("proven optimal" if result.status == "optimal" else
             "interrupted" if overall.interrupted else f"stopped: {stopped or 'search ended'}")
-    trace = Progress()
-    for t, _, low in ctx.progress.trace:
-        trace.event(float(t or 0.0), "", None, low)
-    trace.event(runtime, "", result.objective_s, result.bound_s)
+    # The shortened solve's trace holds its proven bounds (its plans' values are the
+    # relaxation's and were never shown); the refined plan closes it.
+    ctx.progress.event(runtime, "end", result.objective_s, result.bound_s)
     extra = {"exact": {"model": used, "shortened_legs": True,
                        "interrupted": overall.interrupted, **ctx.stats},
-             "trace": trace.trace}
+             "trace": ctx.progress.trace}
     return dataclasses.replace(result, message=f"{head}; {note}", extra=extra)
 
 

@@ -16,6 +16,13 @@ from typing import Any, TextIO
 from mdcopt.evaluator import evaluate, no_plan_result
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeBudget
+from mdcopt.models.classes import (
+    ClassData,
+    class_data,
+    route_cost_s,
+    route_usable,
+    uav_classes,
+)
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result, Status
 from mdcopt.tolerances import proves
@@ -67,10 +74,8 @@ class RelaxedScorer:
     These values only ever serve as bounds; reported plans are the evaluator's."""
 
     def __init__(self, instance: Instance, objective: Objective):
-        from mdcopt.models.classes import class_data, uav_classes
-
         self.instance, self.objective = instance, objective
-        self.data = {}
+        self.data: dict[int, ClassData] = {}
         for c in uav_classes(instance):
             data = class_data(instance, c, shorten=True)
             for i in c:
@@ -78,8 +83,6 @@ class RelaxedScorer:
 
     def score(self, routes: list[list[int]]) -> tuple[int, float] | None:
         """(unserved, objective) of a plan on shortened legs, None if it breaks a limit."""
-        from mdcopt.models.classes import route_cost_s, route_usable
-
         times, served = [], set()
         for i, route in enumerate(routes):
             if not route:
@@ -108,8 +111,7 @@ class SolveContext:
     solver: str = "appsi_highs"
     allow_drop: bool = False
     progress: Progress = field(default_factory=Progress)
-    routes: list[list[int]] | None = None  # best plan: task indices per UAV
-    value_s: float = math.inf  # its evaluated objective
+    value_s: float = math.inf  # the best plan's objective (the evaluator's; see shortened)
     unserved: int = 0  # its unserved tasks (drop mode)
     bound_s: float = -math.inf  # best proven lower bound on the objective
     notes: list[str] = field(default_factory=list)
@@ -119,6 +121,11 @@ class SolveContext:
     shortened: bool = False  # legs shortened by the collection radii: a relaxation
     candidates: list[list[list[int]]] = field(default_factory=list)  # plans kept, in order
     _relaxed: RelaxedScorer | None = None
+
+    @property
+    def routes(self) -> list[list[int]] | None:
+        """The best plan (task indices per UAV): the last one kept."""
+        return self.candidates[-1] if self.candidates else None
 
     @classmethod
     def create(cls, instance: Instance, objective: Objective, time_limit_s: float, *,
@@ -151,7 +158,7 @@ class SolveContext:
             key = (len(scored.unserved), float(scored.objective_s))
         if self.routes is not None and key >= (self.unserved, self.value_s):
             return False
-        self.routes, self.unserved, self.value_s = routes, key[0], key[1]
+        self.unserved, self.value_s = key
         self.candidates.append(routes)
         self.plan_source = source
         self.event(f"plan ({source})")
@@ -167,8 +174,9 @@ class SolveContext:
         self.event(f"bound ({source})")
 
     def event(self, phase: str) -> None:
-        """Tell the progress what the solve stands at."""
-        incumbent = self.value_s if self.routes is not None else None
+        """Tell the progress what the solve stands at (on shortened legs the best plan's
+        value is the relaxation's, not a plan's: it is not shown)."""
+        incumbent = self.value_s if self.routes is not None and not self.shortened else None
         bound = self.shown_bound()
         self.progress.event(self.budget.elapsed_s(), phase, incumbent, bound)
 
@@ -198,9 +206,13 @@ class SolveContext:
         proven = outcome.closed or self.gap_closed
         if self.routes is None:
             proven_infeasible = outcome.infeasible is not None or (outcome.closed and not stopped)
-            status: Status = "infeasible" if proven_infeasible else "no_solution"
+            # no_solution only when the limit (or Ctrl-C) stopped the search; a search that
+            # ended without a plan or a proof before it is a failure of the solver.
+            status: Status = ("infeasible" if proven_infeasible else
+                              "no_solution" if stopped else "error")
             why = (f"infeasible: {outcome.infeasible or 'no plan exists (search complete)'}"
-                   if proven_infeasible else f"no plan found ({stopped or 'search ended'})")
+                   if proven_infeasible else f"no plan found ({stopped})" if stopped else
+                   "the search ended without a plan or a proof")
             result = no_plan_result(self.instance, objective=self.objective, method="exact",
                                     status=status, message=self._message(why),
                                     allow_drop=self.allow_drop, runtime_s=runtime)

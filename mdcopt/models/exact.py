@@ -20,7 +20,6 @@ bound, and the status is ``optimal`` only where the evaluator agrees with it to 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import TextIO
 
@@ -131,7 +130,7 @@ def solve_models(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
         return Outcome(closed=True), "checks"
     ctx.raise_bound(trivial_bound_s(instance, ctx.objective, list(range(instance.n)),
                                     ctx.shortened), "the farthest task")
-    portfolio = _portfolio(ctx, model, dropped=reason is not None)
+    portfolio = _portfolio(ctx, model)
     if portfolio != ["tsp"]:
         _incumbent(ctx)
     outcome, used = Outcome(), []
@@ -153,14 +152,14 @@ def solve_models(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     return outcome, "+".join(used) or portfolio[0]
 
 
-def _portfolio(ctx: SolveContext, model: str, dropped: bool) -> list[str]:
+def _portfolio(ctx: SolveContext, model: str) -> list[str]:
     """The models to run, in order."""
     if model != "auto":
         return [model]
     highs = ctx.solver == HIGHS
     # On shortened legs only the route and arc models apply (their leg data is shortened;
     # the TSP loop and the compact model work on the positions themselves).
-    if highs and not ctx.allow_drop and not dropped and not ctx.shortened and _is_tsp(ctx):
+    if highs and not ctx.allow_drop and not ctx.shortened and _is_tsp(ctx):
         return ["tsp"]
     if ctx.allow_drop or not highs:
         return ["routes"] if ctx.shortened else ["routes", "compact"]
@@ -195,7 +194,8 @@ def _incumbent(ctx: SolveContext) -> None:
     routes = ortools_routes(ctx.instance, ctx.objective, allow_drop=ctx.allow_drop,
                             initial=start, budget=share)
     ctx.offer(routes, "OR-Tools")
-    ctx.stats["incumbent_s"] = ctx.value_s if math.isfinite(ctx.value_s) else None
+    if not ctx.shortened and ctx.routes is not None:  # a relaxed value is not a plan's
+        ctx.stats["incumbent_s"] = ctx.value_s
 
 
 def _run_routes(ctx: SolveContext) -> Outcome:

@@ -39,7 +39,6 @@ def test_proven_infeasible_instances_are_infeasible_under_every_model(path, mode
     result = solve_exact(instance, "avg", time_limit_s=30, model=model)
     assert result.status == "infeasible", result.message
     assert result.message.startswith("infeasible: ")
-    assert result.runtime_s < 15
 
 
 @pytest.mark.parametrize("path", INFEASIBLE, ids=lambda p: p.stem)

@@ -126,7 +126,8 @@ class RouteModel:
                 self.ctx.raise_bound(lasdon, "route LP, Lasdon")
             if not added:
                 self.ctx.stats["columns"] = len(self.lp.columns)
-                self.ctx.stats["lp_bound_s"] = lp_value
+                if not self.drop:  # with drops the LP bounds the master's own units
+                    self.ctx.stats["lp_bound_s"] = lp_value
                 return lp_value
 
     def enumerate(self, gap: float, limit: int | None = None) -> list[tuple[int, Route]]:
