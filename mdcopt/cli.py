@@ -183,7 +183,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="2 seeds, exact 10 s, OR-Tools 1 s: a few minutes")
     p.add_argument("--methods", default=None,
-                   help="comma-separated (default sc-mdc-ta,cd-mdc-ta,ortools,exact)")
+                   help="comma-separated (default sc-mdc-ta,sc-mdc-ta-strict,cd-mdc-ta,ortools,exact)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="exact solver's limit per scenario (default 60 s)")
     p.add_argument("--ortools-time", type=float, default=None, metavar="S",
@@ -194,10 +194,16 @@ def _parser() -> argparse.ArgumentParser:
                    help="run on a Dask cluster (a scheduler address, or 'local')")
     p.add_argument("--resume", action="store_true", help="complete an interrupted sweep")
     p.add_argument("--no-gap-curve", action="store_true",
-                   help="skip the gap-versus-n curve (n = 5 ... 30)")
+                   help="skip the gap-versus-n curve (n = 5, 10, ..., 50)")
     p.add_argument("--no-collection", action="store_true",
                    help="skip the collection-radius family (0 / 25 / 50 / 100 m, not in the "
                         "paper)")
+    readings = p.add_mutually_exclusive_group()
+    readings.add_argument("--readings", action="store_true",
+                          help="the readings study only: the heuristics under each reading "
+                               "of the paper (paper/heuristics.md) on the 12 cells, with the "
+                               "cells' exact optima; no gap curve, no collection family")
+    readings.add_argument("--no-readings", action="store_true", help="skip the readings study")
     p.add_argument("--no-report", action="store_true", help="do not write summary and figures")
 
     p = sub.add_parser("bench", help="run methods on instance files or folders, with gaps",
@@ -417,8 +423,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                              "reproduce")
     overrides = {"seeds": args.seeds, "methods": methods, "time_limit_s": args.time_limit,
                  "ortools_s": args.ortools_time, "tasks": args.tasks, "workers": args.workers,
-                 "dask": args.dask, "resume": args.resume, "gap_curve": not args.no_gap_curve,
-                 "collection": not args.no_collection}
+                 "dask": args.dask, "resume": args.resume,
+                 "gap_curve": not (args.no_gap_curve or args.readings),
+                 "collection": not (args.no_collection or args.readings),
+                 "readings": not args.no_readings}
     if args.quick:
         config = SweepConfig.quick(**overrides)
     else:

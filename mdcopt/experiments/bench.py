@@ -101,7 +101,7 @@ def _options(method: str, config: BenchConfig) -> dict[str, Any]:
 
 def run_bench_job(job: BenchJob) -> list[dict[str, Any]]:
     """Read the job's file and run its methods; the rows to write."""
-    from mdcopt import __version__
+    from mdcopt.version import mdcopt_version
 
     cfg = job.config
     try:
@@ -109,7 +109,7 @@ def run_bench_job(job: BenchJob) -> list[dict[str, Any]]:
     except InputError as exc:
         return [{"instance": job.path, "n": 0, "m": 0, "method": method,
                  "objective": cfg.objective, "status": "error", "violations": 0,
-                 "unserved": 0, "runtime_s": 0.0, "mdcopt_version": __version__,
+                 "unserved": 0, "runtime_s": 0.0, "mdcopt_version": mdcopt_version(),
                  "routes": "{}", "message": str(exc)} for method in job.methods]
     results: list[Result] = []
     for method in job.methods:
@@ -122,7 +122,7 @@ def run_bench_job(job: BenchJob) -> list[dict[str, Any]]:
     rows = []
     for r in results:
         row = {k: v for k, v in r.to_row().items() if k in BENCH.columns}
-        row.update(instance=job.path, n=instance.n, m=instance.m, mdcopt_version=__version__,
+        row.update(instance=job.path, n=instance.n, m=instance.m, mdcopt_version=mdcopt_version(),
                    gap_to_best_bound=gap_to(r, bound), pct_above_best_known=pct_above(r, known))
         rows.append(row)
     return rows

@@ -51,7 +51,7 @@ CELLS: tuple[Cell, ...] = (
     Cell("uavs", "4", takeoff="center", uavs=4),
 )
 
-GAP_CURVE_N = (5, 10, 15, 20, 25, 30)
+GAP_CURVE_N = tuple(range(5, 55, 5))
 GAP_CURVE: tuple[Cell, ...] = tuple(Cell("gap-vs-n", str(n), tasks=n) for n in GAP_CURVE_N)
 """Not in the paper: each heuristic's gap to the optimum against n (m = 4, corners)."""
 

@@ -49,13 +49,14 @@ REPRODUCE = Table(
     kind="reproduce",
     columns=("family", "cell", "seed", "n", "m", "method", "objective_s", "makespan_s",
              "energy_j", "status", "bound_s", "gap_to_best_bound", "violations", "runtime_s",
-             "unserved", "instance", "routes"),
-    key=("family", "cell", "seed", "method"),
+             "unserved", "instance", "reading", "mdcopt_version", "routes"),
+    key=("family", "cell", "seed", "method", "reading"),
     ints=("seed", "n", "m", "violations", "unserved"),
     numbers=("objective_s", "makespan_s", "energy_j", "bound_s", "gap_to_best_bound",
              "runtime_s"),
-    texts=("family", "cell"))
-"""The rows of ``mdcopt reproduce``: one per (family, cell, seed, method)."""
+    texts=("family", "cell", "reading"))
+"""The rows of ``mdcopt reproduce``: one per (family, cell, seed, method, reading); the
+reading is ``paper`` except in the readings study (``mdcopt/experiments/readings.py``)."""
 
 BENCH = Table(
     kind="bench",

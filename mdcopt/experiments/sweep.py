@@ -18,13 +18,15 @@ from typing import Any
 
 from mdcopt.evaluator import no_plan_result
 from mdcopt.experiments.families import CELLS, COLLECTION, GAP_CURVE, Cell, cell_seed
+from mdcopt.experiments.readings import BY_NAME, PAPER, STUDY, Reading
 from mdcopt.experiments.results import REPRODUCE, key_of, read_rows
 from mdcopt.experiments.runner import run_jobs
 from mdcopt.generator import generate
 from mdcopt.registry import METHODS, solve
 from mdcopt.result import Result
+from mdcopt.version import mdcopt_version
 
-DEFAULT_METHODS = ("sc-mdc-ta", "cd-mdc-ta", "ortools", "exact")
+DEFAULT_METHODS = ("sc-mdc-ta", "sc-mdc-ta-strict", "cd-mdc-ta", "ortools", "exact")
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,7 @@ class SweepConfig:
     resume: bool = False
     gap_curve: bool = True
     collection: bool = True
+    readings: bool = True
 
     @classmethod
     def quick(cls, **overrides: Any) -> SweepConfig:
@@ -50,17 +53,28 @@ class SweepConfig:
         return cls(**base)
 
 
+Run = tuple[str, str]
+"""(method, reading name): one row of a scenario."""
+
+
 @dataclass(frozen=True)
 class Job:
-    """One scenario and the methods to run on it."""
+    """One scenario (a cell's seed, under a reading that may change it) and the runs
+    to make on it."""
 
     cell: Cell
     seed: int
-    methods: tuple[str, ...]
+    runs: tuple[Run, ...]
     tasks: int
     time_limit_s: float
     ortools_s: float
     known_bound_s: float | None = None
+    scenario: str = PAPER  # the reading whose scenario this is
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The methods of the paper reading's runs."""
+        return tuple(m for m, r in self.runs if r == PAPER)
 
 
 def cells(config: SweepConfig) -> tuple[Cell, ...]:
@@ -69,28 +83,42 @@ def cells(config: SweepConfig) -> tuple[Cell, ...]:
             *(COLLECTION if config.collection else ()))
 
 
+def scenario_runs(config: SweepConfig, cell: Cell) -> dict[str, list[Run]]:
+    """The runs of a cell's seed, by the scenario they need (``paper``: the cell's)."""
+    runs: dict[str, list[Run]] = {PAPER: [(m, PAPER) for m in config.methods]}
+    if config.readings and cell in CELLS:
+        for reading in STUDY:
+            runs.setdefault(reading.scenario, []).extend(
+                (m, reading.name) for m in reading.methods)
+    return runs
+
+
 def plan_jobs(config: SweepConfig, done: list[dict[str, str]]) -> list[Job]:
-    """Every (cell, seed) with the methods not yet in ``done``."""
+    """Every scenario with the runs not yet in ``done``."""
     finished = {key_of(r) for r in done}
-    bounds: dict[tuple[str, str, int], float] = {}
+    bounds: dict[tuple[str, str, int, str], float] = {}
     for r in done:
         if r["bound_s"]:
-            k = (r["family"], r["cell"], int(r["seed"]))
+            k = (r["family"], r["cell"], int(r["seed"]), BY_NAME[r["reading"]].scenario)
             bounds[k] = max(bounds.get(k, -math.inf), float(r["bound_s"]))
     jobs = []
     for cell in cells(config):
         for seed in range(config.seeds):
-            todo = tuple(m for m in config.methods
-                         if (cell.family, cell.cell, seed, m) not in finished)
-            # The exact solver first: its bound scores the others.
-            todo = tuple(sorted(todo, key=lambda m: METHODS[m].kind != "exact"))
-            if todo:
-                jobs.append(Job(cell, seed, todo, config.tasks, config.time_limit_s,
-                                config.ortools_s, bounds.get((cell.family, cell.cell, seed))))
+            for scenario, runs in scenario_runs(config, cell).items():
+                todo = [(m, r) for m, r in runs
+                        if (cell.family, cell.cell, seed, m, r) not in finished]
+                # The exact solver first: its bound scores the others.
+                todo.sort(key=lambda run: METHODS[run[0]].kind != "exact")
+                if todo:
+                    jobs.append(Job(cell, seed, tuple(todo), config.tasks,
+                                    config.time_limit_s, config.ortools_s,
+                                    bounds.get((cell.family, cell.cell, seed, scenario)),
+                                    scenario))
     return jobs
 
 
-def _row(job: Job, result: Result, n: int, m: int, best_bound: float | None) -> dict[str, Any]:
+def _row(job: Job, result: Result, reading: str, n: int, m: int,
+         best_bound: float | None) -> dict[str, Any]:
     obj = result.avg_completion_s
     gap = None
     if best_bound is not None and obj and not result.unserved:
@@ -101,32 +129,37 @@ def _row(job: Job, result: Result, n: int, m: int, best_bound: float | None) -> 
         "energy_j": result.total_energy_j, "status": result.status, "bound_s": result.bound_s,
         "gap_to_best_bound": gap, "violations": len(result.violations),
         "runtime_s": round(result.runtime_s, 4), "unserved": len(result.unserved),
-        "instance": result.instance,
+        "instance": result.instance, "reading": reading, "mdcopt_version": mdcopt_version(),
         "routes": json.dumps(result.routes, separators=(",", ":")),
     }
 
 
 def run_job(job: Job) -> list[dict[str, Any]]:
-    """Generate the job's scenario and run its methods; the rows to write."""
-    instance = generate(cell_seed(job.cell, job.seed), job.cell.config(job.tasks))
-    results = []
-    for method in job.methods:
-        kind = METHODS[method].kind
-        options: dict[str, Any] = {}
-        if kind == "exact":
-            options["time_limit_s"] = job.time_limit_s
-        elif kind == "incumbent":
-            options["time_limit_s"] = job.ortools_s
-        try:
-            results.append(solve(instance, method, "avg", **options))
-        except Exception as exc:  # one failing run must not end a sweep of thousands
-            results.append(no_plan_result(instance, objective="avg", method=method,
-                                          status="error", message=f"{type(exc).__name__}: {exc}"))
+    """Generate the job's scenario and make its runs; the rows to write."""
+    config = BY_NAME[job.scenario].config(job.cell.config(job.tasks))
+    instance = generate(cell_seed(job.cell, job.seed), config)
+    results = [_run(job, instance, method, BY_NAME[reading]) for method, reading in job.runs]
     bounds = [r.bound_s for r in results if r.bound_s is not None]
     if job.known_bound_s is not None:
         bounds.append(job.known_bound_s)
     best = max(bounds) if bounds else None
-    return [_row(job, r, instance.n, instance.m, best) for r in results]
+    return [_row(job, r, reading, instance.n, instance.m, best)
+            for r, (_, reading) in zip(results, job.runs, strict=True)]
+
+
+def _run(job: Job, instance: Any, method: str, reading: Reading) -> Result:
+    """One method on one scenario under ``reading``'s options."""
+    kind = METHODS[method].kind
+    options: dict[str, Any] = reading.method_options(method)
+    if kind == "exact":
+        options["time_limit_s"] = job.time_limit_s
+    elif kind == "incumbent":
+        options["time_limit_s"] = job.ortools_s
+    try:
+        return solve(instance, method, "avg", **options)
+    except Exception as exc:  # one failing run must not end a sweep of thousands
+        return no_plan_result(instance, objective="avg", method=method, status="error",
+                              message=f"{type(exc).__name__}: {exc}")
 
 
 RUN_FILE = "run.json"
@@ -139,15 +172,14 @@ curve may grow)."""
 
 def write_run_config(out: Path, config: SweepConfig) -> None:
     """Record what the run's rows are made with."""
-    from mdcopt import __version__
     from mdcopt.io import dumps
     from mdcopt.outputs import write_text_atomic
 
     doc = {"tasks": config.tasks, "time_limit_s": config.time_limit_s,
            "ortools_s": config.ortools_s, "seeds": config.seeds,
            "methods": list(config.methods), "gap_curve": config.gap_curve,
-           "collection": config.collection,
-           "mdcopt_version": __version__}
+           "collection": config.collection, "readings": config.readings,
+           "mdcopt_version": mdcopt_version()}
     write_text_atomic(out / RUN_FILE, dumps(doc))
 
 

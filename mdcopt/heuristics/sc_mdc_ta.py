@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from mdcopt.heuristics.simulation import Fleet, TaskPool, run_heuristic
+from mdcopt.heuristics.simulation import Fleet, TaskPool, Timing, run_heuristic
 from mdcopt.instance import Instance
 from mdcopt.result import Objective, Result
 from mdcopt.tolerances import within
@@ -208,7 +208,7 @@ def _leaders(fleet: Fleet, uavs: list[int]) -> tuple[list[int], dict[int, int]]:
 
 
 def solve_sc_mdc_ta(instance: Instance, objective: Objective = "avg",
-                    strict: bool = False) -> Result:
+                    strict: bool = False, timing: str | Timing = "events") -> Result:
     """Run SC-MDC-TA on ``instance``; the result is scored by the evaluator.
 
     Parameters
@@ -220,6 +220,10 @@ def solve_sc_mdc_ta(instance: Instance, objective: Objective = "avg",
     strict
         Drop Algorithm 2's fallback: never break a constraint, leave unservable tasks
         unserved (listed in ``unserved``).
+    timing
+        When UAVs decide: ``"events"`` (at once), ``"slots:<seconds>"`` (at the end of
+        the time slot, as Algorithm 1 steps) or ``"rounds"`` (synchronous rounds);
+        :class:`mdcopt.heuristics.simulation.Timing`.
     """
     method = "sc-mdc-ta-strict" if strict else "sc-mdc-ta"
-    return run_heuristic(instance, ScPolicy(instance, strict), method, objective)
+    return run_heuristic(instance, ScPolicy(instance, strict), method, objective, timing)

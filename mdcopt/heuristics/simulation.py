@@ -3,8 +3,15 @@
 All UAVs are idle at t = 0. When UAVs become idle (at t = 0, or on finishing a task),
 a *policy* decides which task each of them executes next. A UAV that gets no task
 returns home and takes no further part; when every task is allocated, each UAV
-returns home after its current task (Algorithm 1, lines 22-24). Events are handled
-in time order; UAVs idle at the same instant are decided together.
+returns home after its current task (Algorithm 1, lines 22-24). Decisions are handled
+in time order; UAVs deciding at the same instant are decided together.
+
+When a UAV that has finished decides is the :class:`Timing` (a reading of the paper,
+``paper/heuristics.md``): at once (``events``, the default); at the end of the time
+slot of length Δ it finished in (``slots:Δ``); or when every UAV of the round has
+finished (``rounds``). A UAV waits for its decision; the wait moves its clock (the
+deadline checks see it) but is not part of the plan: the evaluator scores the routes
+flown without waiting, which finish no later than the simulated ones.
 
 The simulation only produces routes. It tracks each UAV's position, clock and
 energy because the policies' decisions depend on them, but the figures reported for
@@ -14,6 +21,7 @@ the plan are computed afterwards by :func:`mdcopt.evaluator.evaluate`.
 from __future__ import annotations
 
 import heapq
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -22,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate
 from mdcopt.instance import Instance
 from mdcopt.plan import Plan
@@ -111,12 +120,65 @@ class Fleet:
         return float(self.clock_s[i])
 
 
+TIMINGS = ("events", "slots:<seconds>", "rounds")
+
+
+@dataclass(frozen=True)
+class Timing:
+    """When UAVs that have finished a task decide their next one.
+
+    ``mode`` is ``"events"`` (at once), ``"slots"`` (at the end of the slot of
+    ``slot_s`` seconds they finished in; slots start at t = 0) or ``"rounds"`` (when
+    every UAV given a task in this round has finished it).
+    """
+
+    mode: str = "events"
+    slot_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("events", "slots", "rounds"):
+            raise OptionError(f"must be one of {', '.join(TIMINGS)}, got {self.mode!r}",
+                              "timing")
+        if self.mode == "slots" and not (math.isfinite(self.slot_s) and self.slot_s > 0):
+            raise OptionError(f"the slot must be a positive number of seconds, got "
+                              f"{self.slot_s!r}", "timing")
+
+    @classmethod
+    def parse(cls, text: str | Timing) -> Timing:
+        """``"events"``, ``"rounds"`` or ``"slots:5"`` (a slot of 5 s)."""
+        if isinstance(text, Timing):
+            return text
+        mode, _, slot = str(text).partition(":")
+        if mode != "slots" or not slot:
+            if slot or mode == "slots":
+                raise OptionError(f"must be one of {', '.join(TIMINGS)}, got {text!r}",
+                                  "timing")
+            return cls(mode)
+        try:
+            return cls("slots", float(slot))
+        except ValueError:
+            raise OptionError(f"the slot must be a number of seconds, got {slot!r}",
+                              "timing") from None
+
+    def decisions_s(self, finish_s: dict[int, float]) -> dict[int, float]:
+        """When each UAV that finishes at ``finish_s[i]`` (this decision's picks) decides."""
+        if self.mode == "rounds":
+            end = max(finish_s.values(), default=0.0)
+            return dict.fromkeys(finish_s, end)
+        if self.mode == "slots":
+            # A UAV that finishes on a slot's end (up to rounding) decides at that end.
+            return {i: math.ceil(f / self.slot_s - 1e-9) * self.slot_s
+                    for i, f in finish_s.items()}
+        return dict(finish_s)
+
+
 Policy = Callable[[Fleet, TaskPool, Sequence[int], float], dict[int, int]]
 """Decides, for the UAVs idle at time t, which task each executes (UAV -> task),
 and removes those tasks from the pool. UAVs left out get no task and return home."""
 
 
-def simulate(instance: Instance, policy: Policy) -> list[list[int]]:
+def simulate(instance: Instance, policy: Policy,
+             timing: Timing = Timing()) -> list[list[int]]:
     """Run the event simulation; returns each UAV's route as task indices."""
     fleet = Fleet.at_depots(instance)
     pool = TaskPool(instance.task_xy)
@@ -128,16 +190,20 @@ def simulate(instance: Instance, policy: Policy) -> list[list[int]]:
         while events and events[0][0] == t:
             idle.append(heapq.heappop(events)[1])
         idle.sort()
-        for i, j in sorted(policy(fleet, pool, idle, t).items()):
-            heapq.heappush(events, (fleet.execute(i, j), i))
+        fleet.clock_s[idle] = t  # a UAV that waited for its decision starts from it
+        finish = {i: fleet.execute(i, j) for i, j in sorted(policy(fleet, pool, idle, t).items())}
+        for i, decide_s in timing.decisions_s(finish).items():
+            heapq.heappush(events, (decide_s, i))
     return fleet.routes
 
 
 def run_heuristic(instance: Instance, policy: Policy, method: str,
-                  objective: Objective, message: str = "") -> Result:
-    """Simulate ``policy`` and score its plan with the evaluator."""
+                  objective: Objective, timing: str | Timing = "events",
+                  message: str = "") -> Result:
+    """Simulate ``policy`` under ``timing`` and score its plan with the evaluator."""
+    when = Timing.parse(timing)
     start = time.perf_counter()
-    routes = simulate(instance, policy)
+    routes = simulate(instance, policy, when)
     runtime = time.perf_counter() - start
     return evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
                     method=method, runtime_s=runtime, message=message)
