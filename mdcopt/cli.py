@@ -108,6 +108,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true",
                    help="SC-MDC-TA without the fallback (same as --method sc-mdc-ta-strict)")
     p.add_argument("--exact", action="store_true", help="same as --method exact")
+    p.add_argument("--timing", default=None, metavar="events|slots:S|rounds",
+                   help="heuristics: when idle UAVs decide (default events; slots:5 = at "
+                        "the end of 5 s time slots; rounds = all together; "
+                        "paper/heuristics.md)")
+    p.add_argument("--cd-order", choices=("uav-first", "task-first"), default=None,
+                   help="cd-mdc-ta: each idle UAV its closest task (default), or each task "
+                        "in order to its closest idle UAV")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="seconds for exact (default 60) and ortools (default 5)")
     p.add_argument("--solver", default="appsi_highs",
@@ -183,7 +190,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="2 seeds, exact 10 s, OR-Tools 1 s: a few minutes")
     p.add_argument("--methods", default=None,
-                   help="comma-separated (default sc-mdc-ta,sc-mdc-ta-strict,cd-mdc-ta,ortools,exact)")
+                   help="comma-separated (default sc-mdc-ta,sc-mdc-ta-strict,cd-mdc-ta,"
+                        "ortools,exact)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S",
                    help="exact solver's limit per scenario (default 60 s)")
     p.add_argument("--ortools-time", type=float, default=None, metavar="S",
@@ -342,6 +350,14 @@ def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
         raise InputError(f"applies to exact and ortools, not {method}",
                          "--time-limit" if args.time_limit is not None else "--allow-drop",
                          "solve")
+    if args.timing is not None:
+        if kind != "heuristic":
+            raise InputError(f"applies to the heuristics, not {method}", "--timing", "solve")
+        options["timing"] = args.timing
+    if args.cd_order is not None:
+        if method != "cd-mdc-ta":
+            raise InputError(f"applies to cd-mdc-ta, not {method}", "--cd-order", "solve")
+        options["order"] = args.cd_order
     if kind == "exact":
         options["solver"] = args.solver
         options["model"] = args.model
@@ -351,7 +367,7 @@ def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
     return options
 
 
-FLAGS = {"time_limit_s": "--time-limit", "allow_drop": "--allow-drop"}
+FLAGS = {"time_limit_s": "--time-limit", "allow_drop": "--allow-drop", "order": "--cd-order"}
 """CLI flags of the API options whose names differ."""
 
 

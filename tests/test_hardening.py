@@ -42,7 +42,8 @@ def good_rows() -> list[dict]:
                          "method": method, "objective_s": 10.0 + seed, "makespan_s": 20.0,
                          "energy_j": 1000.0, "status": "feasible", "bound_s": 9.0,
                          "gap_to_best_bound": 0.1, "violations": 0, "runtime_s": 0.5,
-                         "unserved": 0, "instance": "x", "routes": '{"U1":["T1","T2"]}'})
+                         "unserved": 0, "instance": "x", "reading": "paper",
+                         "mdcopt_version": "0.1.0", "routes": '{"U1":["T1","T2"]}'})
     return rows
 
 
@@ -85,6 +86,8 @@ def corrupt(path: Path, how: str) -> None:
         lines[2] = lines[2][: lines[2].index('"{')] + "not-json\n"
     elif how == "unknown status":
         lines[2] = lines[2].replace("feasible", "optimal!")
+    elif how == "unknown reading":
+        lines[2] = lines[2].replace(",paper,", ",papyrus,")
     elif how == "byte 0xff":
         path.write_bytes(path.read_bytes().replace(b"hover,none,1", b"hover,n\xffne,1", 1))
         return
@@ -93,7 +96,7 @@ def corrupt(path: Path, how: str) -> None:
 
 CORRUPTIONS = ["renamed column", "no header", "bom", "swapped columns", "torn quoted routes",
                "junk value", "short row", "duplicated row", "seed not a number",
-               "routes not json", "unknown status", "byte 0xff"]
+               "routes not json", "unknown status", "unknown reading", "byte 0xff"]
 
 
 @pytest.mark.parametrize("how", CORRUPTIONS)
@@ -289,8 +292,9 @@ def test_every_column_is_checked():
     # The reader's checks cover every column the writer writes.
     from mdcopt.experiments.results import INT_COLUMNS, NUMBER_COLUMNS
 
-    checked = {*INT_COLUMNS, *NUMBER_COLUMNS, "family", "cell", "method", "status", "routes"}
-    assert checked | {"instance"} == set(COLUMNS)
+    checked = {*INT_COLUMNS, *NUMBER_COLUMNS, "family", "cell", "method", "status", "routes",
+               "reading"}
+    assert checked | {"instance", "mdcopt_version"} == set(COLUMNS)  # free text
 
 
 def test_control_characters_in_a_plan_key_are_escaped_in_the_error(tmp_path, capsys):

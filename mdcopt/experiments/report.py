@@ -2,8 +2,11 @@
 
 Reductions of SC-MDC-TA against CD-MDC-TA are computed per seed,
 ``(CD - SC) / CD``, and summarised by their mean and a 95 % Student-t confidence
-interval over seeds. Gaps use the best proven bound of each scenario (the exact
-solver's), recomputed here from every row of that scenario.
+interval over seeds. Distances from the optimum use the best proven bound of each
+scenario (the exact solver's), recomputed here from every row of that scenario, and
+are reported the way readers of a results section expect: **% above** the bound,
+``(objective - bound) / bound`` (the optimum where it is proven). The solver's MIP
+gap, ``(objective - bound) / objective``, is kept as ``gap_to_best_bound``.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from mdcopt.experiments.families import (
     PAPER_REDUCTIONS,
     cell_seed,
 )
+from mdcopt.experiments.readings import BY_NAME, PAPER, READINGS
 from mdcopt.experiments.results import read_rows
 from mdcopt.generator import generate
 from mdcopt.plan import Plan
@@ -42,16 +46,21 @@ def load(path: Path) -> pd.DataFrame:
         df[col] = df[col].astype(int)
     for col in ("objective_s", "makespan_s", "energy_j", "bound_s", "runtime_s"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
-    scenario = df.groupby(["family", "cell", "seed"])
-    best = scenario["bound_s"].transform("max")
+    # A reading that changes the scenario is another scenario: bounds are not shared.
+    df["scenario"] = [BY_NAME[r].scenario if r in BY_NAME else r for r in df["reading"]]
+    keys = [df.family, df.cell, df.seed, df.scenario]
+    best = df["bound_s"].groupby(keys).transform("max")
     df["best_bound_s"] = best
-    df["gap_to_best_bound"] = np.where(df["unserved"] == 0,
-                                       (df["objective_s"] - best) / df["objective_s"], np.nan)
-    # The best plan that breaks nothing: a gap to it is a lower bound on the true gap.
-    feasible = df["status"].isin(["optimal", "feasible"]) & (df["unserved"] == 0)
-    known = df["objective_s"].where(feasible).groupby([df.family, df.cell, df.seed]) \
-        .transform("min")
+    served = df["unserved"] == 0
+    df["gap_to_best_bound"] = np.where(served, (df["objective_s"] - best) / df["objective_s"],
+                                       np.nan)
+    df["above_best_bound"] = np.where(served & (best > 0), (df["objective_s"] - best) / best,
+                                      np.nan)
+    # The best plan that breaks nothing: the distance to it is a lower bound on the truth.
+    feasible = df["status"].isin(["optimal", "feasible"]) & served
+    known = df["objective_s"].where(feasible).groupby(keys).transform("min")
     df["gap_to_best_known"] = (df["objective_s"] - known) / df["objective_s"]
+    df["above_best_known"] = (df["objective_s"] - known) / known
     return df
 
 
@@ -102,14 +111,16 @@ def _agrees(paper: float, mean: float, half: float) -> str:
     return "yes" if abs(paper - mean) <= half else "**no**"
 
 
-def summary_markdown(df: pd.DataFrame) -> str:
+def summary_markdown(everything: pd.DataFrame) -> str:
     """The summary report (see the module docstring)."""
+    df = everything[everything.reading == PAPER]
     methods = [m for m in METHOD_ORDER if m in set(df.method)]
     seeds = df.groupby(["family", "cell"]).seed.nunique()
     lines = [
         "# Reproduction of the paper's Section IV, with optimality gaps",
         "",
-        f"{len(df)} runs; seeds per cell: {int(seeds.min())}-{int(seeds.max())}; "
+        f"{len(everything)} runs ({len(everything) - len(df)} of them in the readings "
+        f"study); seeds per cell: {int(seeds.min())}-{int(seeds.max())}; "
         f"n = {', '.join(map(str, sorted(df[df.family != 'gap-vs-n'].n.unique())))} tasks. "
         "Reductions are SC-MDC-TA (literal) against CD-MDC-TA, per seed, "
         "mean ± 95 % CI (Student t). 'agrees' says whether the paper's number lies in "
@@ -139,51 +150,8 @@ def summary_markdown(df: pd.DataFrame) -> str:
         compared += 2
         lines.append(f"| {c.family} | {c.cell} | {paper_t:.1f} | {_fmt(*red['time'][:2])} | "
                      f"{agree_t} | {paper_e:.1f} | {_fmt(*red['energy'][:2])} | {agree_e} |")
-    lines += [
-        "",
-        "## What the paper lacks: gaps to the best proven bound",
-        "",
-        "Gap = (objective - best proven bound) / objective of the average completion time, "
-        "mean ± 95 % CI over seeds; plans that break constraints are included (their gap "
-        "can be negative: a plan that breaks a limit can beat the constrained optimum). "
-        "'exact optimal' counts the seeds where the exact solver proved the optimum.",
-        "",
-        "| family | cell | " + " | ".join(f"{m} gap %" for m in methods) + " | exact optimal |",
-        "|---|---|" + "---|" * (len(methods) + 1),
-    ]
-    gap_rows = []
-    for c in CELLS:
-        part = df[(df.family == c.family) & (df.cell == c.cell)]
-        if part.empty:
-            continue
-        cells_txt = _gap_cells(part, methods, "gap_to_best_bound")
-        ex = part[part.method == "exact"]
-        opt = f"{int((ex.status == 'optimal').sum())}/{len(ex)}" if len(ex) else "-"
-        lines.append(f"| {c.family} | {c.cell} | " + " | ".join(cells_txt) + f" | {opt} |")
-        known_txt = _gap_cells(part, methods, "gap_to_best_known")
-        gap_rows.append(f"| {c.family} | {c.cell} | " + " | ".join(known_txt) + " |")
-    lines += [
-        "",
-        "Where the exact solver stops at its time limit the bound is weak, and the gap to "
-        "it says little. The gap to the best plan any method found that breaks nothing is "
-        "then the better guide; it is a lower bound on the true gap.",
-        "",
-        "| family | cell | " + " | ".join(f"{m} gap to best known %" for m in methods) + " |",
-        "|---|---|" + "---|" * len(methods),
-        *gap_rows,
-    ]
-    curve = df[df.family == "gap-vs-n"]
-    if not curve.empty:
-        lines += ["", "### Gap to the optimum against n (m = 4, corners, random, hover 0-5 s)",
-                  "", "| n | exact optimal | " + " | ".join(f"{m} gap %" for m in methods
-                                                          if m != "exact") + " |",
-                  "|---|---|" + "---|" * len([m for m in methods if m != "exact"])]
-        for n_txt in sorted(set(curve.cell), key=int):
-            part = curve[curve.cell == n_txt]
-            ex = part[part.method == "exact"]
-            cols = _gap_cells(part, [m for m in methods if m != "exact"], "gap_to_best_bound")
-            lines.append(f"| {n_txt} | {int((ex.status == 'optimal').sum())}/{len(ex)} | "
-                         + " | ".join(cols) + " |")
+    lines += optimum_markdown(df, methods)
+    lines += readings_markdown(everything)
     lines += collection_markdown(df, methods)
     lines += [
         "",
@@ -217,6 +185,10 @@ def summary_markdown(df: pd.DataFrame) -> str:
         f"None of the {compared - undetermined} comparable reductions falls outside our 95 % "
         "intervals.")
     if disagreements:
+        lines += ["", "Each reason below is measured by a reading in \"Which reading gives the "
+                  "paper's numbers\" above (slots and rounds for 2, strict for 3, coverage "
+                  "and deadline slack for 1)."]
+    if disagreements:
         lines += [
             "",
             "1. **Unstated parameters.** The paper gives no coverage radius, deadlines, battery, "
@@ -243,8 +215,218 @@ def summary_markdown(df: pd.DataFrame) -> str:
               "`results.csv` (one row per family, cell, seed, method), `figures/`: "
               "`routes_<family>_<cell>.png` (SC-MDC-TA's routes, seed 0), "
               "`<family>_means.png` (completion time and energy per cell and method), "
-              "`<family>_boxplots.png` (over seeds), `gap_vs_n.png` (not in the paper).", ""]
+              "`<family>_boxplots.png` (over seeds), `gap_vs_n.png` (% above the optimum "
+              "against n, not in the paper), `readings.png` (SC's reduction per reading "
+              "and cell).", ""]
     return "\n".join(lines)
+
+
+def _proven(part: pd.DataFrame) -> str:
+    ex = part[part.method == "exact"]
+    return f"{int((ex.status == 'optimal').sum())}/{len(ex)}" if len(ex) else "-"
+
+
+def optimum_markdown(df: pd.DataFrame, methods: list[str]) -> list[str]:
+    """How far each method is above the optimum, per cell, and against n."""
+    lines = [
+        "",
+        "## What the paper lacks: how far above the optimum",
+        "",
+        "% above = 100 (objective - best proven bound) / best proven bound, of the average "
+        "completion time: the % above the optimum where the exact solver proved it "
+        "('exact optimal' counts those seeds), an upper estimate of it elsewhere. Mean ± "
+        "95 % CI over seeds; plans that break constraints are included (they can be below "
+        "the constrained optimum: negative). 'exact MIP gap' is the solver's own measure, "
+        "(objective - bound) / objective, of its unproven runs (max over seeds).",
+        "",
+        "| family | cell | " + " | ".join(f"{m} % above" for m in methods)
+        + " | exact optimal | exact MIP gap max % |",
+        "|---|---|" + "---|" * (len(methods) + 2),
+    ]
+    known_rows = []
+    for c in CELLS:
+        part = df[(df.family == c.family) & (df.cell == c.cell)]
+        if part.empty:
+            continue
+        ex = part[part.method == "exact"]
+        worst = ex.gap_to_best_bound[ex.status != "optimal"].max() if len(ex) else math.nan
+        lines.append(f"| {c.family} | {c.cell} | "
+                     + " | ".join(_gap_cells(part, methods, "above_best_bound"))
+                     + f" | {_proven(part)} | "
+                     + ("-" if math.isnan(worst) else f"{100 * worst:.2f}") + " |")
+        known_rows.append(f"| {c.family} | {c.cell} | "
+                          + " | ".join(_gap_cells(part, methods, "above_best_known")) + " |")
+    lines += [
+        "",
+        "The same against the best plan any method found that breaks nothing (a lower "
+        "bound on the true distance; equal to the above where the optimum is proven):",
+        "",
+        "| family | cell | " + " | ".join(f"{m} % above best known" for m in methods) + " |",
+        "|---|---|" + "---|" * len(methods),
+        *known_rows,
+    ]
+    curve = df[df.family == "gap-vs-n"]
+    if curve.empty:
+        return lines
+    others = [m for m in methods if m != "exact"]
+    lines += ["", "### % above the optimum against n (m = 4, corners, random, hover 0-5 s)",
+              "", "| n | exact optimal | " + " | ".join(f"{m} % above" for m in others) + " |",
+              "|---|---|" + "---|" * len(others)]
+    for n_txt in sorted(set(curve.cell), key=int):
+        part = curve[curve.cell == n_txt]
+        lines.append(f"| {n_txt} | {_proven(part)} | "
+                     + " | ".join(_gap_cells(part, others, "above_best_bound")) + " |")
+    return lines
+
+
+def reading_pairs(df: pd.DataFrame, reading: str, family: str, cell: str,
+                  sc_method: str = "sc-mdc-ta") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The SC and CD rows of a reading in a cell, by seed (a CD-only reading takes its
+    SC rows from the reading it names)."""
+    part = df[(df.family == family) & (df.cell == cell)]
+    spec = BY_NAME[reading]
+    sc_reading = spec.sc_from or reading
+    sc = part[(part.reading == sc_reading) & (part.method == sc_method)].set_index("seed")
+    cd = part[(part.reading == reading) & (part.method == "cd-mdc-ta")].set_index("seed")
+    return sc, cd
+
+
+def reading_reduction(df: pd.DataFrame, reading: str, family: str, cell: str,
+                      column: str = "objective_s",
+                      sc_method: str = "sc-mdc-ta") -> tuple[float, float, int]:
+    """Mean reduction of SC against CD under ``reading``, % (95 % half-width, seeds),
+    over the seeds where SC served every task (a plan that leaves tasks out is not
+    comparable: its average is over fewer tasks' routes)."""
+    sc, cd = reading_pairs(df, reading, family, cell, sc_method)
+    seeds = sc.index[sc.unserved == 0].intersection(cd.index)
+    return mean_ci(100 * (cd.loc[seeds, column] - sc.loc[seeds, column])
+                   / cd.loc[seeds, column])
+
+
+Variant = tuple[str, str, str]
+"""(label, reading, SC method): one row of the readings matrix."""
+
+
+def reading_variants(df: pd.DataFrame) -> list[Variant]:
+    """Every reading in ``df`` with SC-MDC-TA literal, then with SC-MDC-TA strict (the
+    paper's text: a UAV without an eligible task returns home)."""
+    present = [r.name for r in READINGS if (df.reading == r.name).any()]
+    return ([(name, name, "sc-mdc-ta") for name in present]
+            + [(f"{name}, strict", name, "sc-mdc-ta-strict") for name in present
+               if (df.method == "sc-mdc-ta-strict").any()])
+
+
+def readings_markdown(df: pd.DataFrame) -> list[str]:
+    """"Which reading gives the paper's numbers": SC's reduction against CD and each
+    heuristic's % above the optimum, per reading and cell."""
+    present = [r for r in READINGS if (df.reading == r.name).any()]
+    if len(present) < 2:
+        return []
+    lines = [
+        "",
+        "## Which reading gives the paper's numbers",
+        "",
+        "Each reading (`paper/heuristics.md`) re-runs the heuristics on the paper cells' "
+        "scenarios; a reading that changes the scenario (coverage radius, deadline slack) "
+        "has no exact optimum of its own here. Time reduction of SC-MDC-TA against "
+        "CD-MDC-TA, %, mean over seeds (the seeds where SC served every task), the paper's "
+        "value first; each reading with SC-MDC-TA literal (Algorithm 2's fallback) and "
+        "strict (the text's 'returns to its initial point').",
+        "",
+        "| reading | " + " | ".join(f"{c.family} {c.cell}" for c in CELLS)
+        + " | cells agreeing |",
+        "|---|" + "---|" * (len(CELLS) + 1),
+        "| **the paper** | " + " | ".join(f"{PAPER_REDUCTIONS[(c.family, c.cell)][0]:.1f}"
+                                         for c in CELLS) + " | |",
+    ]
+    agreeing: dict[str, list[str]] = {}
+    for label, reading, sc_method in reading_variants(df):
+        cols = []
+        agreeing[label] = []
+        for c in CELLS:
+            mean, half, _ = reading_reduction(df, reading, c.family, c.cell, sc_method=sc_method)
+            cols.append("-" if math.isnan(mean) else f"{mean:.1f}")
+            if _agrees(PAPER_REDUCTIONS[(c.family, c.cell)][0], mean, half) == "yes":
+                agreeing[label].append(f"{c.family} {c.cell}")
+        lines.append(f"| {label} | " + " | ".join(cols) + f" | {len(agreeing[label])} |")
+    lines += ["", "'cells agreeing': cells whose 95 % interval holds the paper's time "
+              "reduction.", ""]
+    lines += [_top_cells_sentence(df, agreeing)]
+    lines += ["", "### Per reading and cell", "",
+              "Reductions, %, mean ± 95 % CI (time; energy; SC-MDC-TA strict's time, over the "
+              "seeds where strict served every task: 'strict seeds'); % above the best proven "
+              "bound of the cell's scenario where the reading keeps it.",
+              "", "| reading | family | cell | time % | energy % | strict time % | SC % above "
+              "| strict % above | CD % above | seeds | strict seeds |", "|---" * 11 + "|"]
+    for r in present:
+        for c in CELLS:
+            t = reading_reduction(df, r.name, c.family, c.cell)
+            if t[2] == 0:
+                continue
+            e = reading_reduction(df, r.name, c.family, c.cell, "energy_j")
+            st = reading_reduction(df, r.name, c.family, c.cell, sc_method="sc-mdc-ta-strict")
+            above = []
+            for m in ("sc-mdc-ta", "sc-mdc-ta-strict", "cd-mdc-ta"):
+                sc, cd = reading_pairs(df, r.name, c.family, c.cell, m)
+                rows = cd if m == "cd-mdc-ta" else sc
+                above.append("-" if r.changes_scenario or rows.empty else
+                             _fmt(*mean_ci(100 * rows.above_best_bound)[:2]))
+            lines.append(f"| {r.name} | {c.family} | {c.cell} | {_fmt(*t[:2])} | "
+                         f"{_fmt(*e[:2])} | {_fmt(*st[:2])} | " + " | ".join(above)
+                         + f" | {t[2]} | {st[2]} |")
+    return lines
+
+
+def _nanmean(values: list[float]) -> float:
+    """The mean of the finite values; NaN (without a warning) when there are none."""
+    finite = [v for v in values if not math.isnan(v)]
+    return sum(finite) / len(finite) if finite else math.nan
+
+
+def _top_cells_sentence(df: pd.DataFrame, agreeing: dict[str, list[str]]) -> str:
+    """Which readings reach the paper's largest reductions (19.7-24.2 %), in words."""
+    top = [c for c in CELLS if PAPER_REDUCTIONS[(c.family, c.cell)][0] >= 19.0]
+    means = {label: [reading_reduction(df, reading, c.family, c.cell, sc_method=sc)[0]
+                     for c in top] for label, reading, sc in reading_variants(df)}
+    hold = [label for label in means
+            if sum(f"{c.family} {c.cell}" in agreeing[label] for c in top) * 2 > len(top)]
+    over = [label for label, v in means.items()
+            if all(x >= PAPER_REDUCTIONS[(c.family, c.cell)][0]
+                   for x, c in zip(v, top, strict=True))]
+    best = max(means, key=lambda k: _nanmean(means[k]))
+    most = max(agreeing, key=lambda k: len(agreeing[k]))
+    return ("**The paper's largest reductions** (" + ", ".join(f"{c.family} {c.cell}"
+                                                               for c in top) + "): "
+            + (f"held within the 95 % interval in most of them by {'; '.join(hold)}. "
+               if hold else "no reading holds them within its 95 % interval in most of them. ")
+            + (f"Reached or exceeded in all of them by {'; '.join(over)}. " if over else
+               "No reading reaches them in all of them. ")
+            + f"The largest mean reduction there is {_nanmean(means[best]):.1f} % ({best}). "
+            + f"Most cells agreeing: {most} ({len(agreeing[most])} of {len(CELLS)}).")
+
+
+def readings_figure(df: pd.DataFrame, out: Path) -> Path | None:
+    """A heat map of SC's time reduction against CD, readings by cells, the paper on top."""
+    import matplotlib.pyplot as plt
+
+    variants = reading_variants(df)
+    if len({reading for _, reading, _ in variants}) < 2:
+        return None
+    grid = np.array([[PAPER_REDUCTIONS[(c.family, c.cell)][0] for c in CELLS]]
+                    + [[reading_reduction(df, reading, c.family, c.cell, sc_method=sc)[0]
+                        for c in CELLS] for _, reading, sc in variants])
+    fig, ax = plt.subplots(figsize=(11, 0.45 * len(grid) + 1.6))
+    limit = float(np.nanmax(np.abs(grid)))
+    image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
+    for (y, x), v in np.ndenumerate(grid):
+        ax.text(x, y, "-" if math.isnan(v) else f"{v:.1f}", ha="center", va="center",
+                fontsize=7)
+    ax.set_xticks(range(len(CELLS)), [f"{c.family}\n{c.cell}" for c in CELLS], fontsize=7)
+    ax.set_yticks(range(len(grid)), ["the paper", *(v[0] for v in variants)], fontsize=8)
+    ax.axhline(0.5, color="black", linewidth=1)
+    fig.colorbar(image, ax=ax, label="time reduction of SC against CD (%)")
+    ax.set_title("Which reading gives the paper's numbers (mean over seeds)", fontsize=10)
+    return save_figure(fig, out / "readings.png")
 
 
 def figures(df: pd.DataFrame, out: Path) -> list[Path]:
@@ -256,6 +438,9 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
 
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    readings = readings_figure(df, out)
+    written += [readings] if readings else []
+    df = df[df.reading == PAPER]
     methods = [m for m in METHOD_ORDER if m in set(df.method)]
     for c in CELLS:
         part = df[(df.family == c.family) & (df.cell == c.cell) & (df.method == "sc-mdc-ta")]
@@ -317,12 +502,12 @@ def figures(df: pd.DataFrame, out: Path) -> list[Path]:
             if method == "exact":
                 continue
             pts = [mean_ci(curve[(curve.cell == str(n)) & (curve.method == method)]
-                           .gap_to_best_bound * 100) for n in ns]
+                           .above_best_bound * 100) for n in ns]
             ax.errorbar(ns, [p[0] for p in pts],
                         yerr=[0.0 if math.isnan(p[1]) else p[1] for p in pts],
                         marker="o", capsize=3, label=method)
         ax.set_xlabel("tasks n (m = 4, corners, random, hover 0-5 s)")
-        ax.set_ylabel("gap to the best proven bound (%)")
+        ax.set_ylabel("% above the optimum (best proven bound)")
         ax.set_title("Heuristics against the optimum", fontsize=10)
         ax.legend(fontsize=8)
         written.append(save_figure(fig, out / "gap_vs_n.png"))

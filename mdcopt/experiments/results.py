@@ -39,6 +39,8 @@ class Table:
     ints: tuple[str, ...]
     numbers: tuple[str, ...]
     texts: tuple[str, ...]  # must not be empty
+    legacy: tuple[str, ...] = ()  # the columns of an older mdcopt's file, still read
+    legacy_defaults: tuple[tuple[str, str], ...] = ()  # what its missing columns hold
 
     def key_of(self, row: dict[str, Any]) -> tuple[Any, ...]:
         """The identity of a row."""
@@ -54,7 +56,11 @@ REPRODUCE = Table(
     ints=("seed", "n", "m", "violations", "unserved"),
     numbers=("objective_s", "makespan_s", "energy_j", "bound_s", "gap_to_best_bound",
              "runtime_s"),
-    texts=("family", "cell", "reading"))
+    texts=("family", "cell", "reading"),
+    legacy=("family", "cell", "seed", "n", "m", "method", "objective_s", "makespan_s",
+            "energy_j", "status", "bound_s", "gap_to_best_bound", "violations", "runtime_s",
+            "unserved", "instance", "routes"),
+    legacy_defaults=(("reading", "paper"), ("mdcopt_version", "")))
 """The rows of ``mdcopt reproduce``: one per (family, cell, seed, method, reading); the
 reading is ``paper`` except in the readings study (``mdcopt/experiments/readings.py``)."""
 
@@ -117,7 +123,10 @@ def read_rows(path: Path, table: Table = REPRODUCE) -> list[dict[str, str]]:
         raise InputError(f"row 1: {exc}", source=str(path)) from None
     if header is None:
         return []
-    if tuple(header) != table.columns:
+    columns = table.columns
+    if table.legacy and tuple(header) == table.legacy:
+        columns = table.legacy
+    elif tuple(header) != table.columns:
         raise InputError(f"row 1: the header is not that of mdcopt {table.kind} "
                          f"({_header_difference(header, table)})", source=str(path))
     rows: list[dict[str, str]] = []
@@ -130,7 +139,7 @@ def read_rows(path: Path, table: Table = REPRODUCE) -> list[dict[str, str]]:
             raise InputError(f"row {line}: {exc}", source=str(path)) from None
         if record is None:
             return rows
-        row = _checked(record, line, path, table)
+        row = _checked(record, line, path, table, columns)
         key = table.key_of(row)
         if key in seen:
             raise InputError(f"row {line}: repeats the run of row {seen[key]} "
@@ -160,18 +169,33 @@ INT_COLUMNS = REPRODUCE.ints
 NUMBER_COLUMNS = REPRODUCE.numbers
 
 
-def _checked(record: list[str], line: int, path: Path, table: Table) -> dict[str, str]:
-    """A row as a dict, after checking each field's type."""
+def is_legacy(path: Path, table: Table = REPRODUCE) -> bool:
+    """Whether ``path`` was written by an older mdcopt (:attr:`Table.legacy`): it is read,
+    with the missing columns' defaults, but not appended to."""
+    try:
+        with path.open(encoding="utf-8", errors="replace", newline="") as f:
+            header = next(csv.reader(f), [])
+    except OSError:
+        return False
+    return bool(table.legacy) and tuple(header) == table.legacy
+
+
+def _checked(record: list[str], line: int, path: Path, table: Table,
+             columns: tuple[str, ...]) -> dict[str, str]:
+    """A row as a dict (in ``table``'s columns), after checking each field's type."""
+    from mdcopt.experiments.readings import BY_NAME
     from mdcopt.registry import METHODS
     from mdcopt.result import STATUSES
 
     def bad(column: str, why: str) -> InputError:
         return InputError(f"row {line}: column {column!r} {why}", source=str(path))
 
-    if len(record) != len(table.columns):
-        raise InputError(f"row {line}: {len(record)} fields, expected {len(table.columns)} "
+    if len(record) != len(columns):
+        raise InputError(f"row {line}: {len(record)} fields, expected {len(columns)} "
                          "(a row torn or merged with the next?)", source=str(path))
-    row = dict(zip(table.columns, record, strict=True))
+    row = dict(table.legacy_defaults) if columns != table.columns else {}
+    row.update(zip(columns, record, strict=True))
+    row = {c: row[c] for c in table.columns}
     for column in table.ints:
         value = row[column]
         if not value.isdigit():
@@ -188,6 +212,8 @@ def _checked(record: list[str], line: int, path: Path, table: Table) -> dict[str
         raise bad("method", f"is not a method of mdcopt: {row['method'][:40]!r}")
     if row["status"] not in STATUSES:
         raise bad("status", f"is not a status: {row['status'][:40]!r}")
+    if "reading" in row and row["reading"] not in BY_NAME:
+        raise bad("reading", f"is not a reading of mdcopt: {row['reading'][:40]!r}")
     for column in table.texts:
         if not row[column]:
             raise bad(column, "is empty")

@@ -19,7 +19,7 @@ from typing import Any
 from mdcopt.evaluator import no_plan_result
 from mdcopt.experiments.families import CELLS, COLLECTION, GAP_CURVE, Cell, cell_seed
 from mdcopt.experiments.readings import BY_NAME, PAPER, STUDY, Reading
-from mdcopt.experiments.results import REPRODUCE, key_of, read_rows
+from mdcopt.experiments.results import REPRODUCE, is_legacy, key_of, read_rows
 from mdcopt.experiments.runner import run_jobs
 from mdcopt.generator import generate
 from mdcopt.registry import METHODS, solve
@@ -225,6 +225,10 @@ def sweep(out: Path, config: SweepConfig, progress: bool | None = None) -> int:
     done = read_rows(path)
     if done and not config.resume:
         raise InputError("exists; pass --resume to complete it", source=str(path))
+    if is_legacy(path):
+        raise InputError("was written by an older mdcopt (no reading and mdcopt_version "
+                         "columns): `mdcopt report` reads it, a resume needs another --out",
+                         source=str(path))
     check_resume(out, config, done)
     write_run_config(out, config)
     jobs = plan_jobs(config, done)

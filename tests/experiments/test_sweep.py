@@ -18,7 +18,7 @@ from mdcopt.experiments.results import ResultsWriter, key_of, read_rows, repair
 from mdcopt.experiments.sweep import SweepConfig, plan_jobs
 
 SMALL = ["--tasks", "6", "--methods", "sc-mdc-ta,cd-mdc-ta,exact", "--time-limit", "5",
-         "--no-gap-curve", "--no-collection", "--workers", "2"]
+         "--no-gap-curve", "--no-collection", "--no-readings", "--workers", "2"]
 
 
 def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
@@ -50,7 +50,7 @@ def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
 def test_existing_results_need_resume(tmp_path, capsys):
     out = tmp_path / "s"
     args = ["--seeds", "1", "--no-report", "--methods", "cd-mdc-ta", "--tasks", "4",
-            "--no-gap-curve", "--no-collection", "--workers", "1"]
+            "--no-gap-curve", "--no-collection", "--no-readings", "--workers", "1"]
     assert main(["reproduce", "--out", str(out), *args]) == 0
     assert main(["reproduce", "--out", str(out), *args]) == 2
     assert "--resume" in capsys.readouterr().err
@@ -58,7 +58,8 @@ def test_existing_results_need_resume(tmp_path, capsys):
 
 def test_dask_local_gives_the_same_rows(tmp_path):
     args = ["--seeds", "1", "--tasks", "5", "--methods", "sc-mdc-ta,cd-mdc-ta",
-            "--no-gap-curve", "--no-collection", "--workers", "2", "--no-report"]
+            "--no-gap-curve", "--no-collection", "--no-readings", "--workers", "2",
+            "--no-report"]
     assert main(["reproduce", "--out", str(tmp_path / "pool"), *args]) == 0
     assert main(["reproduce", "--out", str(tmp_path / "dask"), "--dask", "local", *args]) == 0
 
@@ -74,7 +75,7 @@ def test_report_rebuilds_everything_from_the_csv(tmp_path):
     out = tmp_path / "r"
     assert main(["reproduce", "--out", str(out), "--seeds", "2", "--tasks", "6", "--methods",
                  "sc-mdc-ta,cd-mdc-ta,exact", "--time-limit", "5", "--workers", "2",
-                 "--no-collection", "--no-report"]) == 0
+                 "--no-collection", "--no-readings", "--no-report"]) == 0
     assert main(["report", str(out)]) == 0
     summary = (out / "summary.md").read_text()
     assert "| hover | 0-5 | 24.2 |" in summary and "| uavs | 3 | -4.6 |" in summary
@@ -88,7 +89,7 @@ def test_report_rebuilds_everything_from_the_csv(tmp_path):
 def test_plan_jobs_skips_what_is_done():
     config = SweepConfig(seeds=1, methods=("sc-mdc-ta", "exact"), gap_curve=False)
     done = [{"family": "hover", "cell": "none", "seed": "0", "method": "exact",
-             "bound_s": "12.5"}]
+             "bound_s": "12.5", "reading": "paper"}]
     jobs = plan_jobs(config, done)
     first = next(j for j in jobs if (j.cell.family, j.cell.cell) == ("hover", "none"))
     assert first.methods == ("sc-mdc-ta",) and first.known_bound_s == 12.5
@@ -101,7 +102,8 @@ def test_torn_last_line_is_dropped_and_cut(tmp_path):
     writer = ResultsWriter(path)
     writer.write({"family": "hover", "cell": "none", "seed": 0, "n": 5, "m": 4,
                   "method": "cd-mdc-ta", "objective_s": 1.0, "status": "feasible",
-                  "violations": 0, "unserved": 0, "runtime_s": 0.1, "routes": "{}"})
+                  "violations": 0, "unserved": 0, "runtime_s": 0.1, "reading": "paper",
+                  "routes": "{}"})
     writer.close()
     with path.open("a") as f:
         f.write("hover,none,1,5,4,cd-mdc")  # a run killed while writing
@@ -129,8 +131,8 @@ def test_a_failing_method_becomes_an_error_row(monkeypatch):
 
     monkeypatch.setitem(registry.METHODS, "broken", registry.Method(
         "broken", "always fails", "tests.experiments.test_sweep:_crash"))
-    rows = {r["method"]: r for r in run_job(Job(CELLS[0], 0, ("broken", "cd-mdc-ta"), 5,
-                                                5.0, 1.0))}
+    runs = (("broken", "paper"), ("cd-mdc-ta", "paper"))
+    rows = {r["method"]: r for r in run_job(Job(CELLS[0], 0, runs, 5, 5.0, 1.0))}
     assert rows["broken"]["status"] == "error"
     assert rows["cd-mdc-ta"]["status"] in ("feasible", "violated")
 
