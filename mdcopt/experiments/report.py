@@ -181,15 +181,14 @@ def summary_markdown(everything: pd.DataFrame) -> str:
                      "two seeds, or no spread): run more seeds to judge them.")
     lines.append(
         f"{disagreements} of the {compared} reductions fall outside our 95 % intervals. "
-        "The likely reasons, in the order we think they matter:" if disagreements else
+        "The likely reasons (the order is not a ranking):" if disagreements else
         f"None of the {compared - undetermined} comparable reductions falls outside our 95 % "
         "intervals.")
     if disagreements:
-        lines += ["", "Each reason below is measured by a reading in \"Which reading gives the "
-                  "paper's numbers\" above (slots and rounds for 2, strict for 3, coverage "
-                  "and deadline slack for 1)."]
-    if disagreements:
         lines += [
+            "",
+            "Each is measured by a reading in \"Which reading gives the paper's numbers\" "
+            "above (coverage and deadline slack for 1, slots and rounds for 2, strict for 3).",
             "",
             "1. **Unstated parameters.** The paper gives no coverage radius, deadlines, battery, "
             "SINR threshold or channel constants; ours (`paper/scenarios.md`) are chosen so that "
@@ -399,10 +398,27 @@ def _top_cells_sentence(df: pd.DataFrame, agreeing: dict[str, list[str]]) -> str
                                                                for c in top) + "): "
             + (f"held within the 95 % interval in most of them by {'; '.join(hold)}. "
                if hold else "no reading holds them within its 95 % interval in most of them. ")
-            + (f"Reached or exceeded in all of them by {'; '.join(over)}. " if over else
-               "No reading reaches them in all of them. ")
+            + (f"Reached or exceeded in all of them by {'; '.join(over)}{_how(df, over, top)}. "
+               if over else "No reading reaches them in all of them. ")
             + f"The largest mean reduction there is {_nanmean(means[best]):.1f} % ({best}). "
             + f"Most cells agreeing: {most} ({len(agreeing[most])} of {len(CELLS)}).")
+
+
+def _how(df: pd.DataFrame, labels: list[str], top: list[Any]) -> str:
+    """How readings reach a reduction: each heuristic's % above the optimum there."""
+    parts = []
+    for label, reading, sc in reading_variants(df):
+        if label not in labels or BY_NAME[reading].changes_scenario:
+            continue
+        sc_rows, cd_rows = [], []
+        for c in top:
+            sc_part, cd_part = reading_pairs(df, reading, c.family, c.cell, sc)
+            sc_rows.append(sc_part.above_best_bound)
+            cd_rows.append(cd_part.above_best_bound)
+        above_sc = 100 * pd.concat(sc_rows).mean()
+        above_cd = 100 * pd.concat(cd_rows).mean()
+        parts.append(f"{label}: SC {above_sc:.1f} % and CD {above_cd:.1f} % above the optimum")
+    return f" ({'; '.join(parts)})" if parts else ""
 
 
 def readings_figure(df: pd.DataFrame, out: Path) -> Path | None:
@@ -419,8 +435,9 @@ def readings_figure(df: pd.DataFrame, out: Path) -> Path | None:
     limit = float(np.nanmax(np.abs(grid)))
     image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
     for (y, x), v in np.ndenumerate(grid):
+        dark = not math.isnan(v) and abs(v) > 0.6 * limit
         ax.text(x, y, "-" if math.isnan(v) else f"{v:.1f}", ha="center", va="center",
-                fontsize=7)
+                fontsize=7, color="white" if dark else "black")
     ax.set_xticks(range(len(CELLS)), [f"{c.family}\n{c.cell}" for c in CELLS], fontsize=7)
     ax.set_yticks(range(len(grid)), ["the paper", *(v[0] for v in variants)], fontsize=8)
     ax.axhline(0.5, color="black", linewidth=1)
