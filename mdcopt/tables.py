@@ -199,20 +199,32 @@ def format_result(result: Result, instance: Instance | None = None, *, full: boo
 
 
 def gap_to_bound(result: Result, bound_s: float | None) -> float | None:
-    """(objective - bound) / objective for a plan that breaks nothing, else None."""
+    """(objective - bound) / objective for a plan that breaks nothing, else None: the
+    solver's MIP-gap form."""
     if bound_s is None or not result.feasible or not result.objective_s:
         return None
     return (result.objective_s - bound_s) / result.objective_s
 
 
+def above_bound(result: Result, bound_s: float | None) -> float | None:
+    """(objective - bound) / bound for a plan that breaks nothing, else None: how far
+    above the optimum (when ``bound_s`` is the proven optimum) the plan is."""
+    if bound_s is None or bound_s <= 0 or not result.feasible or not result.objective_s:
+        return None
+    return (result.objective_s - bound_s) / bound_s
+
+
 def format_comparison(results: Sequence[Result], bound_s: float | None = None) -> str:
-    """One row per method: status, avg completion, makespan, energy, gap to ``bound_s``
-    (the best proven bound, e.g. the exact optimum), violations."""
+    """One row per method: status, avg completion, makespan, energy, % above ``bound_s``
+    (the best proven bound, e.g. the exact optimum), the MIP-gap form of the same
+    distance, violations."""
     rows = []
     for r in results:
-        gap = gap_to_bound(r, bound_s)
+        above, gap = above_bound(r, bound_s), gap_to_bound(r, bound_s)
         rows.append((r.method, r.status, _fmt(r.avg_completion_s, 2), _fmt(r.makespan_s, 2),
-                     _fmt(r.total_energy_j, 0), "-" if gap is None else f"{100 * gap:.2f} %",
+                     _fmt(r.total_energy_j, 0),
+                     "-" if above is None else f"{100 * above:.2f} %",
+                     "-" if gap is None else f"{100 * gap:.2f} %",
                      str(len(r.violations)), str(len(r.unserved)), f"{r.runtime_s:.3f}"))
-    return table(("method", "status", "avg_s", "makespan_s", "energy_j", "gap_to_bound",
-                  "violations", "unserved", "runtime_s"), rows)
+    return table(("method", "status", "avg_s", "makespan_s", "energy_j", "above_bound",
+                  "gap_to_bound", "violations", "unserved", "runtime_s"), rows)
