@@ -47,7 +47,7 @@ def load(path: Path) -> pd.DataFrame:
     for col in ("objective_s", "makespan_s", "energy_j", "bound_s", "runtime_s"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     # A reading that changes the scenario is another scenario: bounds are not shared.
-    df["scenario"] = [BY_NAME[r].scenario if r in BY_NAME else r for r in df["reading"]]
+    df["scenario"] = [BY_NAME[r].scenario for r in df["reading"]]  # read_rows checked them
     keys = [df.family, df.cell, df.seed, df.scenario]
     best = df["bound_s"].groupby(keys).transform("max")
     df["best_bound_s"] = best
@@ -315,6 +315,13 @@ def reading_variants(df: pd.DataFrame) -> list[Variant]:
                if (df.method == "sc-mdc-ta-strict").any()])
 
 
+def reading_matrix(df: pd.DataFrame) -> dict[str, list[tuple[float, float, int]]]:
+    """SC's time reduction against CD (mean, 95 % half-width, seeds) per reading variant
+    (:func:`reading_variants`), one entry per cell of :data:`CELLS`."""
+    return {label: [reading_reduction(df, reading, c.family, c.cell, sc_method=sc)
+                    for c in CELLS] for label, reading, sc in reading_variants(df)}
+
+
 def readings_markdown(df: pd.DataFrame) -> list[str]:
     """"Which reading gives the paper's numbers": SC's reduction against CD and each
     heuristic's % above the optimum, per reading and cell."""
@@ -338,19 +345,18 @@ def readings_markdown(df: pd.DataFrame) -> list[str]:
         "| **the paper** | " + " | ".join(f"{PAPER_REDUCTIONS[(c.family, c.cell)][0]:.1f}"
                                          for c in CELLS) + " | |",
     ]
+    matrix = reading_matrix(df)
     agreeing: dict[str, list[str]] = {}
-    for label, reading, sc_method in reading_variants(df):
-        cols = []
-        agreeing[label] = []
-        for c in CELLS:
-            mean, half, _ = reading_reduction(df, reading, c.family, c.cell, sc_method=sc_method)
-            cols.append("-" if math.isnan(mean) else f"{mean:.1f}")
-            if _agrees(PAPER_REDUCTIONS[(c.family, c.cell)][0], mean, half) == "yes":
-                agreeing[label].append(f"{c.family} {c.cell}")
+    for label, row in matrix.items():
+        agreeing[label] = [f"{c.family} {c.cell}"
+                           for c, (mean, half, _) in zip(CELLS, row, strict=True)
+                           if _agrees(PAPER_REDUCTIONS[(c.family, c.cell)][0], mean, half)
+                           == "yes"]
+        cols = ["-" if math.isnan(mean) else f"{mean:.1f}" for mean, _, _ in row]
         lines.append(f"| {label} | " + " | ".join(cols) + f" | {len(agreeing[label])} |")
     lines += ["", "'cells agreeing': cells whose 95 % interval holds the paper's time "
               "reduction.", ""]
-    lines += [_top_cells_sentence(df, agreeing)]
+    lines += [_top_cells_sentence(df, matrix, agreeing)]
     lines += ["", "### Per reading and cell", "",
               "Reductions, %, mean ± 95 % CI (time; energy; SC-MDC-TA strict's time, over the "
               "seeds where strict served every task: 'strict seeds'); % above the best proven "
@@ -382,11 +388,11 @@ def _nanmean(values: list[float]) -> float:
     return sum(finite) / len(finite) if finite else math.nan
 
 
-def _top_cells_sentence(df: pd.DataFrame, agreeing: dict[str, list[str]]) -> str:
+def _top_cells_sentence(df: pd.DataFrame, matrix: dict[str, list[tuple[float, float, int]]],
+                        agreeing: dict[str, list[str]]) -> str:
     """Which readings reach the paper's largest reductions (19.7-24.2 %), in words."""
     top = [c for c in CELLS if PAPER_REDUCTIONS[(c.family, c.cell)][0] >= 19.0]
-    means = {label: [reading_reduction(df, reading, c.family, c.cell, sc_method=sc)[0]
-                     for c in top] for label, reading, sc in reading_variants(df)}
+    means = {label: [row[CELLS.index(c)][0] for c in top] for label, row in matrix.items()}
     hold = [label for label in means
             if sum(f"{c.family} {c.cell}" in agreeing[label] for c in top) * 2 > len(top)]
     over = [label for label, v in means.items()
@@ -425,12 +431,11 @@ def readings_figure(df: pd.DataFrame, out: Path) -> Path | None:
     """A heat map of SC's time reduction against CD, readings by cells, the paper on top."""
     import matplotlib.pyplot as plt
 
-    variants = reading_variants(df)
-    if len({reading for _, reading, _ in variants}) < 2:
+    if len({reading for _, reading, _ in reading_variants(df)}) < 2:
         return None
+    matrix = reading_matrix(df)
     grid = np.array([[PAPER_REDUCTIONS[(c.family, c.cell)][0] for c in CELLS]]
-                    + [[reading_reduction(df, reading, c.family, c.cell, sc_method=sc)[0]
-                        for c in CELLS] for _, reading, sc in variants])
+                    + [[mean for mean, _, _ in row] for row in matrix.values()])
     fig, ax = plt.subplots(figsize=(11, 0.45 * len(grid) + 1.6))
     limit = float(np.nanmax(np.abs(grid)))
     image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
@@ -439,7 +444,7 @@ def readings_figure(df: pd.DataFrame, out: Path) -> Path | None:
         ax.text(x, y, "-" if math.isnan(v) else f"{v:.1f}", ha="center", va="center",
                 fontsize=7, color="white" if dark else "black")
     ax.set_xticks(range(len(CELLS)), [f"{c.family}\n{c.cell}" for c in CELLS], fontsize=7)
-    ax.set_yticks(range(len(grid)), ["the paper", *(v[0] for v in variants)], fontsize=8)
+    ax.set_yticks(range(len(grid)), ["the paper", *matrix], fontsize=8)
     ax.axhline(0.5, color="black", linewidth=1)
     fig.colorbar(image, ax=ax, label="time reduction of SC against CD (%)")
     ax.set_title("Which reading gives the paper's numbers (mean over seeds)", fontsize=10)

@@ -148,14 +148,19 @@ def read_rows(path: Path, table: Table = REPRODUCE) -> list[dict[str, str]]:
         rows.append(row)
 
 
-def table_of(path: Path) -> Table:
-    """The kind of results.csv at ``path``, from its header (reproduce if unknown)."""
+def _header(path: Path) -> tuple[str, ...] | None:
+    """The first row of ``path`` (None if it cannot be read)."""
     try:
         with path.open(encoding="utf-8", errors="replace", newline="") as f:
-            header = next(csv.reader(f), [])
+            return tuple(next(csv.reader(f), []))
     except OSError:
-        return REPRODUCE
-    return next((t for t in TABLES if tuple(header) == t.columns), REPRODUCE)
+        return None
+
+
+def table_of(path: Path) -> Table:
+    """The kind of results.csv at ``path``, from its header (reproduce if unknown)."""
+    header = _header(path)
+    return next((t for t in TABLES if header == t.columns), REPRODUCE)
 
 
 def _header_difference(header: list[str], table: Table) -> str:
@@ -172,12 +177,7 @@ NUMBER_COLUMNS = REPRODUCE.numbers
 def is_legacy(path: Path, table: Table = REPRODUCE) -> bool:
     """Whether ``path`` was written by an older mdcopt (:attr:`Table.legacy`): it is read,
     with the missing columns' defaults, but not appended to."""
-    try:
-        with path.open(encoding="utf-8", errors="replace", newline="") as f:
-            header = next(csv.reader(f), [])
-    except OSError:
-        return False
-    return bool(table.legacy) and tuple(header) == table.legacy
+    return bool(table.legacy) and _header(path) == table.legacy
 
 
 def _checked(record: list[str], line: int, path: Path, table: Table,
