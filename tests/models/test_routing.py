@@ -33,3 +33,20 @@ def test_ortools_makespan_balances():
     avg = solve_ortools(inst, "avg", time_limit_s=1.0)
     span = solve_ortools(inst, "makespan", time_limit_s=1.0)
     assert span.makespan_s <= avg.makespan_s + 1e-9
+
+
+def test_ortools_finds_the_exhaustive_optimum_on_tiny_instances():
+    # The leg tables OR-Tools searches on (C++ matrices by node) must be the problem's:
+    # on instances this small its search reaches the optimum the exhaustive search finds.
+    from .brute_force import brute_force
+
+    hits = 0
+    for seed in range(6):
+        instance = tiny(seed)
+        truth = brute_force(instance, "avg")
+        result = solve_ortools(instance, "avg", time_limit_s=0.5)
+        if truth is None:
+            continue
+        assert result.status == "feasible"
+        hits += abs(result.objective_s - truth[0]) <= 1e-6 * truth[0]
+    assert hits >= 4
