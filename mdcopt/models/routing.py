@@ -52,8 +52,9 @@ def _scaled(value: float | np.ndarray, scale: float, up: bool) -> np.ndarray:
 def incumbent_budget_s(n: int, time_limit_s: float) -> float:
     """OR-Tools' share of an exact solve: 0.5 s + 4 ms x n^2 (0.7 s for 7 tasks, 2.1 s for
     20, 10 s for 50), at most a tenth of the limit and 10 s. Its plan is the upper bound
-    the exact models prove against; on the n = 50 centre scenario 3 s gave 132.89 and
-    10 s 130.78, the optimum (30 and 60 s found no better)."""
+    the exact models prove against; on the n = 50 centre scenario, with Python
+    callbacks, 3 s gave 132.89 and 10 s 130.78, the optimum; with the C++ tables
+    (:func:`_register`) 2 s give 132.00 and 6 s the optimum."""
     return min(10.0, 0.5 + 0.004 * n * n, max(0.5, 0.1 * time_limit_s))
 
 
