@@ -183,17 +183,16 @@ def _large_classes(instance: Instance) -> bool:
 
 
 def _incumbent(ctx: SolveContext) -> None:
-    """OR-Tools' plan for a small share of the time, started from SC-MDC-TA-strict's."""
-    from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_routes
+    """OR-Tools' plans for a small share of the time, from SC-MDC-TA-strict's plan and
+    from its own first solution (:func:`mdcopt.models.routing.ortools_searches`)."""
+    from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
     share = ctx.budget.share(incumbent_budget_s(ctx.instance.n, ctx.budget.limit_s))
     start = heuristic_start(ctx.instance)
     ctx.offer(start, "SC-MDC-TA-strict")
-    if share.expired:
-        return
-    routes = ortools_routes(ctx.instance, ctx.objective, allow_drop=ctx.allow_drop,
-                            initial=start, budget=share)
-    ctx.offer(routes, "OR-Tools")
+    for name, routes in ortools_searches(ctx.instance, ctx.objective, share, start,
+                                         ctx.allow_drop):
+        ctx.offer(routes, f"OR-Tools from {name}")
     if not ctx.shortened and ctx.routes is not None:  # a relaxed value is not a plan's
         ctx.stats["incumbent_s"] = ctx.value_s
 

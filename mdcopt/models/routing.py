@@ -22,8 +22,8 @@ plan is re-scored by the evaluator; OR-Tools' own objective is never reported.
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import time
 
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
@@ -181,18 +181,51 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
     return routes
 
 
+def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudget,
+                     start: list[list[int]] | None, allow_drop: bool = False
+                     ) -> list[tuple[str, list[list[int]]]]:
+    """OR-Tools' plans within ``budget``, as (where its search started, routes): half of
+    the time from ``start`` (SC-MDC-TA-strict's plan, :func:`heuristic_start`; skipped
+    when None), half from OR-Tools' own first solution. Neither start is the better one
+    everywhere: n = 50, 3 s each, the centre take-off scenarios of
+    ``benchmarks/exact.py`` seeds 0 and 2 give 130.775 and 128.635 from SC-MDC-TA-strict's
+    plan, 132.003 and 124.390 (the optimum) from OR-Tools' own."""
+    starts: list[tuple[str, list[list[int]] | None]] = [("its own first solution", None)]
+    if start is not None:
+        starts.insert(0, ("SC-MDC-TA-strict's plan", start))
+    total_s = budget.left_s()
+    plans = []
+    for i, (name, initial) in enumerate(starts):
+        ends_s = total_s * (i + 1) / len(starts)  # into the budget, where this search ends
+        share = budget.share(ends_s - (total_s - budget.left_s()))
+        if share.expired:
+            break
+        routes = ortools_routes(instance, objective, allow_drop=allow_drop, initial=initial,
+                                budget=share)
+        if routes is not None:
+            plans.append((name, routes))
+    return plans
+
+
 def solve_ortools(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
                   allow_drop: bool = False) -> Result:
-    """OR-Tools routing alone (guided local search for ``time_limit_s``, started from
-    SC-MDC-TA-strict's plan where that serves every task), scored by the evaluator. Its
-    plans carry no bound: the status is at best ``feasible``."""
-    start = time.perf_counter()
-    routes = ortools_routes(instance, objective, time_limit_s, allow_drop,
-                            initial=heuristic_start(instance))
-    runtime = time.perf_counter() - start
-    if routes is None:
+    """OR-Tools routing alone (guided local search for ``time_limit_s``, in two halves:
+    :func:`ortools_searches`), the better plan by the evaluator. Its plans carry no
+    bound: the status is at best ``feasible``."""
+    budget = TimeBudget(time_limit_s)
+    results = [evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
+                        method="ortools", allow_drop=allow_drop)
+               for _, routes in ortools_searches(instance, objective, budget,
+                                                 heuristic_start(instance), allow_drop)]
+    runtime = budget.elapsed_s()
+    if not results:
         return no_plan_result(instance, objective=objective, method="ortools",
                               status="no_solution", allow_drop=allow_drop, runtime_s=runtime,
                               message="OR-Tools found no plan in the time limit")
-    return evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
-                    method="ortools", allow_drop=allow_drop, runtime_s=runtime)
+    best = min(results, key=_rank)
+    return dataclasses.replace(best, runtime_s=runtime)
+
+
+def _rank(result: Result) -> tuple[int, int, float]:
+    """Fewer unserved tasks, then fewer violations, then the lower objective."""
+    return (len(result.unserved), len(result.violations), result.objective_s or math.inf)

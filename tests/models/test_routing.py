@@ -50,3 +50,18 @@ def test_ortools_finds_the_exhaustive_optimum_on_tiny_instances():
         assert result.status == "feasible"
         hits += abs(result.objective_s - truth[0]) <= 1e-6 * truth[0]
     assert hits >= 4
+
+
+def test_ortools_searches_from_both_starts_within_the_budget():
+    from mdcopt.models.budget import TimeBudget
+    from mdcopt.models.routing import heuristic_start, ortools_searches
+
+    instance = generate(3, ScenarioConfig(tasks=10, uavs=2))
+    start = heuristic_start(instance)
+    assert start is not None
+    budget = TimeBudget(1.0)
+    plans = ortools_searches(instance, "avg", budget, start)
+    assert [name for name, _ in plans] == ["SC-MDC-TA-strict's plan", "its own first solution"]
+    assert budget.elapsed_s() < 1.0 + 0.5
+    assert [name for name, _ in ortools_searches(instance, "avg", TimeBudget(0.5), None)] == [
+        "its own first solution"]

@@ -225,3 +225,62 @@ def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list
     legs = [arc for i, ja in enumerate(tasks) for jb in tasks[i + 1:]
             for arc in model.between.get((ja, jb), [])]
     model.subtour_cuts.add(sum(model.x[arc] for arc in legs) <= len(tasks) - 1)
+
+
+def _class_matrix(model: pyo.ConcreteModel, c: int, size: int, values: bool) -> np.ndarray:
+    """Class c's legs as a (size + 1)^2 matrix of LP values (``values``) or energies."""
+    out = np.zeros((size + 1, size + 1))
+    for arc in model.arcs_of[c]:
+        out[arc[1], arc[2]] = (model.x[arc].value or 0.0) if values else model.leg_j[arc]
+    return out
+
+
+def energy_excess(flow: np.ndarray, energy: np.ndarray, reach: np.ndarray, home: np.ndarray,
+                  cap: float, inside: np.ndarray) -> float:
+    """Left side minus right side of :func:`energy_cut` for the node set ``inside`` (a
+    mask over nodes 0..k, the depot never in it) at the leg values ``flow``, J."""
+    out = ~inside
+    touching = inside[:, None] | inside[None, :]
+    left = float(np.sum(energy * flow * touching)
+                 + np.sum(flow[np.ix_(inside, out)] * home[None, out]))
+    right = float(np.sum(flow[np.ix_(out, inside)] * (cap - reach[out])[:, None]))
+    return left - right
+
+
+def violated_energy_sets(model: pyo.ConcreteModel, data: ArcModelData,
+                         tol: float = FRACTIONAL_TOL) -> list[tuple[int, set[int]]]:
+    """(class c, node set S) whose energy cut the LP solution breaks, found by growing
+    a set from each task along its heaviest legs (a heuristic: exact separation of
+    these cuts is a knapsack-like problem)."""
+    found: list[tuple[int, set[int]]] = []
+    for c, cd in enumerate(data.datas):
+        if not cd.powered or cd.size == 0:
+            continue
+        k = cd.size
+        flow = _class_matrix(model, c, k, values=True)
+        energy = _class_matrix(model, c, k, values=False)
+        reach = np.concatenate([[0.0], cd.out_j])
+        home = np.concatenate([[0.0], cd.back_j])
+        tie = flow + flow.T
+        seen: set[frozenset[int]] = set()
+        for start in range(1, k + 1):
+            if flow[:, start].sum() <= tol:
+                continue
+            inside = np.zeros(k + 1, dtype=bool)
+            inside[start] = True
+            best, best_set = cd.battery_cap_j * 1e-6, None
+            for _ in range(k - 1):
+                pull = tie[inside].sum(axis=0)
+                pull[inside] = -1.0
+                pull[0] = -1.0
+                nxt = int(np.argmax(pull))
+                if pull[nxt] <= tol:
+                    break
+                inside[nxt] = True
+                excess = energy_excess(flow, energy, reach, home, cd.battery_cap_j, inside)
+                if excess > best:
+                    best, best_set = excess, frozenset(np.flatnonzero(inside).tolist())
+            if best_set is not None and best_set not in seen:
+                seen.add(best_set)
+                found.append((c, set(best_set)))
+    return found

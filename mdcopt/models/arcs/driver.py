@@ -6,11 +6,13 @@ for the improving solutions HiGHS reported on the way
 (:class:`mdcopt.models.highs.ImprovingSolutions`).
 
 1. **Root.** The LP over every number of routes with every violated connectivity cut
-   (separated exactly by max-flow): a bound for all branches, so the reported bound is
-   never the trivial one once the root is solved.
+   (separated exactly by max-flow), then the energy cuts of the task sets grown along
+   its legs (:func:`mdcopt.models.arcs.cuts.violated_energy_sets`): a bound for all
+   branches, so the reported bound is never the trivial one once the root is solved
+   (and an LP the time limit stops keeps its last round's bound).
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
    branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
-   connectivity cuts; then each round takes the open branch with the lowest bound,
+   same cuts; then each round takes the open branch with the lowest bound,
    solves its LP again (with the cuts added since), then its integer model, and adds
    the cuts its integer solutions break. A branch closes when its bound
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
@@ -34,9 +36,11 @@ from pyomo.contrib.appsi.base import TerminationCondition
 from mdcopt.models.arcs.cuts import (
     class_cut,
     cut_into,
+    energy_cut,
     recorded_solution,
     solution_cuts,
     violated_class_sets,
+    violated_energy_sets,
     violated_sets,
 )
 from mdcopt.models.arcs.model import (
@@ -124,31 +128,60 @@ class ArcLoop:
 
     def lp_with_cuts(self, fewest: int, most: int) -> float | None:
         """Solve the LP of route counts ``fewest..most`` with every violated
-        connectivity cut; returns its bound (inf: infeasible; None: stopped early)."""
+        connectivity cut and the energy cuts :func:`violated_energy_sets` finds; returns
+        its bound (inf: infeasible; None: stopped early)."""
         self.model.routes_min.set_value(fewest)
         self.model.routes_max.set_value(most)
         self.set_relaxed(True)
         self.opt.config.warmstart = False
         value = None
         for _ in range(LP_CUT_ROUNDS):
-            res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=False)
+            try:
+                res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=False)
+            except TimeUp:
+                self._keep_lp_bound(fewest, most, value)
+                raise
             if res.termination_condition == TerminationCondition.infeasible:
                 return math.inf
             if res.termination_condition != TerminationCondition.optimal:
+                self._keep_lp_bound(fewest, most, value)
                 self.ctx.budget.check()
                 return value
             res.solution_loader.load_vars()
             value = float(res.best_objective_bound)
-            sets = violated_sets(self.model, self.ctx.instance.n)
-            class_sets = violated_class_sets(self.model, self.data)
-            if not sets and not class_sets:
+            if not self._separate_lp():
                 break
-            for tasks in sets:
-                cut_into(self.model, tasks)
-            for c, nodes, t in class_sets:
-                class_cut(self.model, c, nodes, t)
-            self.cuts += len(sets) + len(class_sets)
         return value
+
+    def _separate_lp(self) -> int:
+        """Add the cuts the LP solution breaks; returns how many. The energy cuts only
+        once it is connected: their sets grow along its legs, and on a disconnected
+        solution they would mostly find its subtours."""
+        sets = violated_sets(self.model, self.ctx.instance.n)
+        class_sets = violated_class_sets(self.model, self.data)
+        for tasks in sets:
+            cut_into(self.model, tasks)
+        for c, nodes, t in class_sets:
+            class_cut(self.model, c, nodes, t)
+        added = len(sets) + len(class_sets)
+        if not added:
+            for c, nodes in violated_energy_sets(self.model, self.data):
+                energy_cut(self.model, self.data, c, nodes)
+                added += 1
+        self.cuts += added
+        return added
+
+    def _keep_lp_bound(self, fewest: int, most: int, value: float | None) -> None:
+        """The last complete round's bound of an LP the time limit stopped: proven for
+        route counts ``fewest..most`` (the root's when that is every count)."""
+        if value is None:
+            return
+        for branch in self.branches:
+            if fewest <= branch.fewest and branch.most <= most:
+                branch.bound_s = max(branch.bound_s, value)
+        if fewest <= 1 and most >= self.ctx.instance.m:
+            self.root_bound = max(self.root_bound, value)
+        self._report_bound("arc LP (stopped)")
 
     def root(self) -> None:
         """Step 1: the LP over every number of routes."""
@@ -204,10 +237,12 @@ class ArcLoop:
             branch.bound_s, branch.closed = math.inf, True
         elif res.termination_condition == TerminationCondition.optimal:
             self._separate(branch, res)
-        else:
+        # Before the budget's check: a solve the time limit stopped has proved its bound too.
+        self._report_bound("arc branch MIP")
+        if res.termination_condition not in (TerminationCondition.infeasible,
+                                             TerminationCondition.optimal):
             self.ctx.budget.check()
             branch.failures += 1
-        self._report_bound("arc branch MIP")
 
     def _separate(self, branch: Branch, res: Any) -> None:
         """Cuts for the final and the recorded solutions; a solution that breaks none
