@@ -62,8 +62,8 @@ def _register(routing: pywrapcp.RoutingModel, manager: pywrapcp.RoutingIndexMana
               table: np.ndarray) -> int:
     """A transit callback of a node-by-node integer table: a matrix OR-Tools reads in
     C++ where this version has ``RegisterTransitMatrix``, else a Python callback.
-    Measured (n = 50, 5 s, 10 seeds each): % above the best bound, centre take-off
-    2.92 -> 1.79 on average, corners 0.89 -> 0.70; never worse."""
+    Measured (n = 50, 5 s, 10 seeds each, one run each): % above the best bound,
+    centre take-off 2.92 -> 1.79 on average, corners 0.89 -> 0.70."""
     if hasattr(routing, "RegisterTransitMatrix"):
         return int(routing.RegisterTransitMatrix(table.tolist()))
 
@@ -228,4 +228,5 @@ def solve_ortools(instance: Instance, objective: Objective = "avg", time_limit_s
 
 def _rank(result: Result) -> tuple[int, int, float]:
     """Fewer unserved tasks, then fewer violations, then the lower objective."""
-    return (len(result.unserved), len(result.violations), result.objective_s or math.inf)
+    objective = math.inf if result.objective_s is None else result.objective_s
+    return (len(result.unserved), len(result.violations), objective)
