@@ -18,9 +18,14 @@ HIGHS = "appsi_highs"
 """The default solver: HiGHS through Pyomo's persistent appsi interface."""
 
 HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
-                       "primal_feasibility_tolerance": 1e-9}
+                       "primal_feasibility_tolerance": 1e-9, "mip_heuristic_run_rens": False}
 """HiGHS's defaults stop at an absolute gap of 1e-6 and let a continuous makespan
-undercut the real one by its 1e-6 feasibility tolerance; optimality claims need less."""
+undercut the real one by its 1e-6 feasibility tolerance; optimality claims need less.
+RENS is off: in HiGHS 1.16 the presolve of its sub-MIP (``strengthenInequalities``)
+does not look at the time limit, and on an n = 50 arc model with its cuts
+(``benchmarks/exact.py``, hover 10-30 seed 10) one integer solve ran past 5 minutes
+against a 60 s limit; without RENS the same solve stops at the limit. The plans come
+from OR-Tools and the cut loops; RENS is one of HiGHS's own heuristics."""
 
 
 INTERRUPT_CALLBACKS = ("cbMipInterrupt", "cbSimplexInterrupt", "cbIpmInterrupt")

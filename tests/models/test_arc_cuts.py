@@ -215,46 +215,6 @@ def test_branches_split_avg_by_route_count_and_keep_makespan_whole():
     assert [(b.fewest, b.most) for b in route_branches(3, "makespan")] == [(1, 3)]
 
 
-@settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10**6))
-def test_energy_excess_is_the_energy_cut_at_the_leg_values(seed):
-    # The LP separation scores sets by energy_excess; it must be the cut's own body.
-    from mdcopt.models.arcs.cuts import _class_matrix, energy_excess
-
-    rng = np.random.default_rng(seed)
-    model, data = build_arc_model(shared_depot(int(rng.integers(0, 8))), "avg")
-    cd = data.datas[0]
-    for var in model.x.values():
-        var.set_value(float(rng.uniform(0, 1)) if rng.random() < 0.5 else 0.0)
-    nodes = {b for b in range(1, cd.size + 1) if rng.random() < 0.5} or {1}
-    inside = np.zeros(cd.size + 1, dtype=bool)
-    inside[sorted(nodes)] = True
-    excess = energy_excess(_class_matrix(model, 0, cd.size, True),
-                           _class_matrix(model, 0, cd.size, False),
-                           np.concatenate([[0.0], cd.out_j]), np.concatenate([[0.0], cd.back_j]),
-                           cd.battery_cap_j, inside)
-    energy_cut(model, data, 0, nodes)
-    cut = model.energy_15c_cuts[len(model.energy_15c_cuts)]
-    assert excess == pytest.approx(pyo.value(cut.body), rel=1e-9, abs=1e-6)
-
-
-def test_lp_separation_finds_the_set_of_an_overlong_route():
-    # One route over the battery, flown by the "LP": the separation returns a set whose
-    # energy cut that solution breaks.
-    from mdcopt.models.arcs.cuts import violated_energy_sets
-
-    model, data = build_arc_model(shared_depot(0), "avg")
-    cd = data.datas[0]
-    route = list(range(1, cd.size + 1))
-    assert _route_j(cd, route) > cd.battery_j
-    _fly(model, data, 0, [route])
-    found = violated_energy_sets(model, data)
-    assert found
-    for c, nodes in found:
-        energy_cut(model, data, c, nodes)
-        assert pyo.value(model.energy_15c_cuts[len(model.energy_15c_cuts)].body) > 0
-
-
 class _Stopped:
     """What appsi returns for a MIP the time limit stopped, with a proven bound."""
 

@@ -6,13 +6,12 @@ for the improving solutions HiGHS reported on the way
 (:class:`mdcopt.models.highs.ImprovingSolutions`).
 
 1. **Root.** The LP over every number of routes with every violated connectivity cut
-   (separated exactly by max-flow), then the energy cuts of the task sets grown along
-   its legs (:func:`mdcopt.models.arcs.cuts.violated_energy_sets`): a bound for all
-   branches, so the reported bound is never the trivial one once the root is solved
-   (and an LP the time limit stops keeps its last round's bound).
+   (separated exactly by max-flow): a bound for all branches, so the reported bound is
+   never the trivial one once the root is solved (and an LP the time limit stops keeps
+   its last round's bound).
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
    branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
-   same cuts; then each round takes the open branch with the lowest bound,
+   connectivity cuts; then each round takes the open branch with the lowest bound,
    solves its LP again (with the cuts added since), then its integer model, and adds
    the cuts its integer solutions break. A branch closes when its bound
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
@@ -36,11 +35,9 @@ from pyomo.contrib.appsi.base import TerminationCondition
 from mdcopt.models.arcs.cuts import (
     class_cut,
     cut_into,
-    energy_cut,
     recorded_solution,
     solution_cuts,
     violated_class_sets,
-    violated_energy_sets,
     violated_sets,
 )
 from mdcopt.models.arcs.model import (
@@ -128,8 +125,7 @@ class ArcLoop:
 
     def lp_with_cuts(self, fewest: int, most: int) -> float | None:
         """Solve the LP of route counts ``fewest..most`` with every violated
-        connectivity cut and the energy cuts :func:`violated_energy_sets` finds; returns
-        its bound (inf: infeasible; None: stopped early)."""
+        connectivity cut; returns its bound (inf: infeasible; None: stopped early)."""
         self.model.routes_min.set_value(fewest)
         self.model.routes_max.set_value(most)
         self.set_relaxed(True)
@@ -154,9 +150,7 @@ class ArcLoop:
         return value
 
     def _separate_lp(self) -> int:
-        """Add the cuts the LP solution breaks; returns how many. The energy cuts only
-        once it is connected: their sets grow along its legs, and on a disconnected
-        solution they would mostly find its subtours."""
+        """Add the connectivity cuts the LP solution breaks; returns how many."""
         sets = violated_sets(self.model, self.ctx.instance.n)
         class_sets = violated_class_sets(self.model, self.data)
         for tasks in sets:
@@ -164,10 +158,6 @@ class ArcLoop:
         for c, nodes, t in class_sets:
             class_cut(self.model, c, nodes, t)
         added = len(sets) + len(class_sets)
-        if not added:
-            for c, nodes in violated_energy_sets(self.model, self.data):
-                energy_cut(self.model, self.data, c, nodes)
-                added += 1
         self.cuts += added
         return added
 
