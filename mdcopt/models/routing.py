@@ -193,11 +193,9 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
     starts: list[tuple[str, list[list[int]] | None]] = [("its own first solution", None)]
     if start is not None:
         starts.insert(0, ("SC-MDC-TA-strict's plan", start))
-    total_s = budget.left_s()
     plans = []
     for i, (name, initial) in enumerate(starts):
-        ends_s = total_s * (i + 1) / len(starts)  # into the budget, where this search ends
-        share = budget.share(ends_s - (total_s - budget.left_s()))
+        share = budget.share(budget.left_s() / (len(starts) - i))  # an even part of what is left
         if share.expired:
             break
         routes = ortools_routes(instance, objective, allow_drop=allow_drop, initial=initial,

@@ -249,3 +249,27 @@ def test_a_mip_the_time_limit_stops_keeps_its_bound(monkeypatch):
     with pytest.raises(TimeUp):
         loop._integer(branch)
     assert ctx.bound_s == pytest.approx(above)
+
+
+def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
+    # Time runs out between two separation rounds of the root LP: the first round's
+    # bound is proven and must reach the result.
+    from mdcopt.models.arcs import driver
+    from mdcopt.models.budget import TimeUp
+
+    ctx = SolveContext.create(shared_depot(1), "avg", 30.0)
+    loop = driver.ArcLoop(ctx)
+    real, calls = driver.solve_appsi, []
+
+    def one_round(opt, model, budget, mip):
+        calls.append(mip)
+        if len(calls) > 1:
+            raise TimeUp("time limit")
+        return real(opt, model, budget, mip)
+
+    monkeypatch.setattr(driver, "solve_appsi", one_round)
+    monkeypatch.setattr(loop, "_separate_lp", lambda: 1)  # as if a cut was added
+    with pytest.raises(TimeUp):
+        loop.root()
+    assert math.isfinite(loop.root_bound) and ctx.bound_s == pytest.approx(loop.root_bound)
+    assert all(b.bound_s == loop.root_bound for b in loop.branches)

@@ -52,7 +52,7 @@ def test_ortools_finds_the_exhaustive_optimum_on_tiny_instances():
     assert hits >= 4
 
 
-def test_ortools_searches_from_both_starts_within_the_budget():
+def test_ortools_searches_from_both_starts():
     from mdcopt.models.budget import TimeBudget
     from mdcopt.models.routing import heuristic_start, ortools_searches
 

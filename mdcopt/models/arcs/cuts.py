@@ -225,4 +225,3 @@ def subtour_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, loop: list
     legs = [arc for i, ja in enumerate(tasks) for jb in tasks[i + 1:]
             for arc in model.between.get((ja, jb), [])]
     model.subtour_cuts.add(sum(model.x[arc] for arc in legs) <= len(tasks) - 1)
-

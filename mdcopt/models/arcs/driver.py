@@ -131,22 +131,21 @@ class ArcLoop:
         self.set_relaxed(True)
         self.opt.config.warmstart = False
         value = None
-        for _ in range(LP_CUT_ROUNDS):
-            try:
+        try:
+            for _ in range(LP_CUT_ROUNDS):
                 res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=False)
-            except TimeUp:
-                self._keep_lp_bound(fewest, most, value)
-                raise
-            if res.termination_condition == TerminationCondition.infeasible:
-                return math.inf
-            if res.termination_condition != TerminationCondition.optimal:
-                self._keep_lp_bound(fewest, most, value)
-                self.ctx.budget.check()
-                return value
-            res.solution_loader.load_vars()
-            value = float(res.best_objective_bound)
-            if not self._separate_lp():
-                break
+                if res.termination_condition == TerminationCondition.infeasible:
+                    return math.inf
+                if res.termination_condition != TerminationCondition.optimal:
+                    self.ctx.budget.check()
+                    return value
+                res.solution_loader.load_vars()
+                value = float(res.best_objective_bound)
+                if not self._separate_lp():
+                    break
+        except TimeUp:
+            self._keep_lp_bound(fewest, most, value)
+            raise
         return value
 
     def _separate_lp(self) -> int:
@@ -223,14 +222,14 @@ class ArcLoop:
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
-        if res.termination_condition == TerminationCondition.infeasible:
+        status = res.termination_condition
+        if status == TerminationCondition.infeasible:
             branch.bound_s, branch.closed = math.inf, True
-        elif res.termination_condition == TerminationCondition.optimal:
+        elif status == TerminationCondition.optimal:
             self._separate(branch, res)
         # Before the budget's check: a solve the time limit stopped has proved its bound too.
         self._report_bound("arc branch MIP")
-        if res.termination_condition not in (TerminationCondition.infeasible,
-                                             TerminationCondition.optimal):
+        if status not in (TerminationCondition.infeasible, TerminationCondition.optimal):
             self.ctx.budget.check()
             branch.failures += 1
 
