@@ -216,6 +216,9 @@ class SolveContext:
             result = no_plan_result(self.instance, objective=self.objective, method="exact",
                                     status=status, message=self._message(why),
                                     allow_drop=self.allow_drop, runtime_s=runtime)
+            if status == "no_solution" and not self.allow_drop:
+                # What the search proved holds for every plan, found or not.
+                result = replace(result, bound_s=self.shown_bound(), gap=None)
         else:
             bound = self.value_s if proven else (None if self.allow_drop
                                                  else self.shown_bound())

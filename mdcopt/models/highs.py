@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 from pyomo.common.log import LoggingIntercept
+from pyomo.contrib.appsi.base import TerminationCondition
 
 from mdcopt.models.budget import TimeBudget
 
@@ -82,7 +83,17 @@ def solve_appsi(opt: Any, model: Any, budget: TimeBudget, mip: bool) -> Any:
     opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
     # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
     with LoggingIntercept(level=logging.WARNING):
-        return opt.solve(model)
+        res = opt.solve(model)
+    if (not mip and highs is not None and hasattr(highs, "clearSolver")
+            and res.termination_condition == TerminationCondition.unknown):
+        # Seen in HiGHS 1.16: an LP re-solved from the basis of a model that has since
+        # gained many rows (the time flows) ends "unknown" where a cold start proves it
+        # infeasible. Once more from scratch.
+        highs.clearSolver()
+        opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
+        with LoggingIntercept(level=logging.WARNING):
+            res = opt.solve(model)
+    return res
 
 
 class ImprovingSolutions:

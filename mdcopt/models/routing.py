@@ -185,22 +185,31 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
                      start: list[list[int]] | None, allow_drop: bool = False
                      ) -> list[tuple[str, list[list[int]]]]:
     """OR-Tools' plans within ``budget``, as (where its search started, routes): half of
-    the time from ``start`` (SC-MDC-TA-strict's plan, :func:`heuristic_start`; skipped
-    when None), half from OR-Tools' own first solution. Neither start is the better one
+    the time from ``start`` (SC-MDC-TA-strict's plan, :func:`heuristic_start`), half
+    from OR-Tools' own first solution; without ``start``, all of it from OR-Tools' own
+    first solution with every task droppable (only plans that serve every task are
+    returned unless ``allow_drop``). Neither start is the better one
     everywhere: n = 50, 3 s each, the centre take-off scenarios of
     ``benchmarks/exact.py`` seeds 0 and 2 give 130.775 and 128.635 from SC-MDC-TA-strict's
     plan, 132.003 and 124.390 (the optimum) from OR-Tools' own."""
-    starts: list[tuple[str, list[list[int]] | None]] = [("its own first solution", None)]
     if start is not None:
-        starts.insert(0, ("SC-MDC-TA-strict's plan", start))
+        starts: list[tuple[str, list[list[int]] | None, bool]] = [
+            ("SC-MDC-TA-strict's plan", start, allow_drop),
+            ("its own first solution", None, allow_drop)]
+    else:
+        # Where SC-MDC-TA-strict finds no plan the limits are tight, and there OR-Tools'
+        # first-solution heuristic can fail outright (it then searches its whole share
+        # for nothing); with every task droppable at a high price it always has a first
+        # solution, and its local search puts the tasks back in (paper/exact.md, §5).
+        starts = [("its own first solution, tasks droppable", None, True)]
     plans = []
-    for i, (name, initial) in enumerate(starts):
+    for i, (name, initial, droppable) in enumerate(starts):
         share = budget.share(budget.left_s() / (len(starts) - i))  # an even part of what is left
         if share.expired:
             break
-        routes = ortools_routes(instance, objective, allow_drop=allow_drop, initial=initial,
+        routes = ortools_routes(instance, objective, allow_drop=droppable, initial=initial,
                                 budget=share)
-        if routes is not None:
+        if routes is not None and (allow_drop or sum(map(len, routes)) == instance.n):
             plans.append((name, routes))
     return plans
 

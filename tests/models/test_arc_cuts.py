@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
+from mdcopt.models.arcs import driver as driver_module
 from mdcopt.models.arcs.cuts import (
     energy_cut,
     route_cuts,
@@ -20,7 +21,13 @@ from mdcopt.models.arcs.cuts import (
     violated_sets,
 )
 from mdcopt.models.arcs.driver import route_branches, solve_arcs
-from mdcopt.models.arcs.model import build_arc_model, read_solution, set_plan
+from mdcopt.models.arcs.model import (
+    add_time_flows,
+    build_arc_model,
+    leg_s,
+    read_solution,
+    set_plan,
+)
 from mdcopt.models.classes import route_energy_j
 from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
@@ -273,3 +280,79 @@ def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
         loop.root()
     assert math.isfinite(loop.root_bound) and ctx.bound_s == pytest.approx(loop.root_bound)
     assert all(b.bound_s == loop.root_bound for b in loop.branches)
+
+
+def _carry_times(model, data, c, routes):
+    """Give the time flows the values the routes determine (completion at each head)."""
+    blk = model.deadline_15d_flows
+    for var in blk.finish_s.values():
+        var.set_value(0)
+    for route in routes:
+        t = 0.0
+        for a, b in itertools.pairwise([0, *route, 0]):
+            t += pyo.value(model.leg_s[c, a, b])
+            blk.finish_s[c, a, b].set_value(t)
+
+
+def _flows_hold(model) -> bool:
+    blk = model.deadline_15d_flows
+    for con in blk.component_data_objects(pyo.Constraint, active=True):
+        body = pyo.value(con.body)
+        if con.has_lb() and body < pyo.value(con.lower) - 1e-6:
+            return False
+        if con.has_ub() and body > pyo.value(con.upper) + 1e-6:
+            return False
+    return True
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_time_flows_hold_exactly_for_routes_within_the_deadlines(seed):
+    # The flows must keep every route that meets its deadlines and no route that
+    # misses one: random routes (late or not), the times they determine.
+    rng = np.random.default_rng(seed)
+    instance = shared_depot(int(rng.integers(0, 8)))
+    model, data = build_arc_model(instance, "avg")
+    add_time_flows(model, data)
+    cd = data.datas[0]
+    order = (rng.permutation(cd.size) + 1).tolist()
+    cuts = sorted(rng.choice(np.arange(1, cd.size), size=int(rng.integers(0, cd.size)),
+                             replace=False).tolist()) if cd.size > 1 else []
+    routes = [order[i:j] for i, j in itertools.pairwise([0, *cuts, cd.size]) if order[i:j]]
+    _fly(model, data, 0, routes)
+    _carry_times(model, data, 0, routes)
+    on_time = all(_on_time(cd, r) for r in routes)
+    assert _flows_hold(model) == on_time
+
+
+def _on_time(cd, route):
+    t = 0.0
+    for a, b in itertools.pairwise([0, *route]):
+        t += leg_s(cd, a, b)
+        if t > cd.finish_cap_s[b - 1]:
+            return False
+    return True
+
+
+def test_time_flows_allow_no_loop():
+    # A loop that misses the depot cannot carry a time: around it the times would grow.
+    instance = shared_depot(1)
+    model, data = build_arc_model(instance, "avg")
+    add_time_flows(model, data)
+    opt = exact_highs()
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval
+    loop = [1, 2, 3]
+    for a, b in itertools.pairwise([*loop, loop[0]]):
+        model.x[0, a, b].fix(1)
+    res = opt.solve(model)
+    assert res.termination_condition.name == "infeasible"
+
+
+@pytest.mark.parametrize("objective", ["avg", "makespan"])
+@pytest.mark.parametrize("seed", range(8))
+def test_arc_model_with_time_flows_matches_exhaustive_search(seed, objective, monkeypatch):
+    # Flows kept whatever they lift (where there is a plan): the optimum must not move.
+    monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
+    _check(shared_depot(seed), objective)
+    _check(tiny(seed, n_max=6), objective)

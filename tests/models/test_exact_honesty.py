@@ -214,3 +214,24 @@ def test_ctrl_c_returns_the_best_plan_with_exit_130(tmp_path, model, after_s, ra
     assert doc["message"].startswith("interrupted")
     assert doc["status"] in ("feasible", "no_solution")
     assert doc["runtime_s"] < after_s + 10.0
+
+
+def test_no_solution_reports_the_bound_it_proved():
+    # A search the limit stopped before any plan still proved its bound on every plan.
+    from mdcopt.models.context import Outcome, SolveContext
+
+    class Late:
+        now = 0.0
+
+        def __call__(self) -> float:
+            Late.now += 10.0
+            return Late.now
+
+    instance = io.read_instance(DATA / "golden_1.json")
+    ctx = SolveContext.create(instance, "avg", 5.0)
+    ctx.budget = TimeBudget(5.0, clock=Late())
+    ctx.raise_bound(1.5, "a stub")
+    result = ctx.result(Outcome(), "arcs")
+    assert result.status == "no_solution"
+    assert result.bound_s == 1.5 and result.gap is None
+    assert result.to_dict()["bound_s"] == 1.5

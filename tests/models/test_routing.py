@@ -1,7 +1,9 @@
 """OR-Tools routing: constraints as the adapter maps them, and the evaluator's word."""
 
+from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Task, Uav
+from mdcopt.plan import Plan
 from mdcopt.models.routing import solve_ortools
 
 from ..conftest import make_instance
@@ -64,4 +66,20 @@ def test_ortools_searches_from_both_starts():
     assert all(sorted(j for r in routes for j in r) == list(range(instance.n))
                for _, routes in plans)
     assert [name for name, _ in ortools_searches(instance, "avg", TimeBudget(0.5), None)] == [
-        "its own first solution"]
+        "its own first solution, tasks droppable"]
+
+
+def test_ortools_finds_a_plan_under_tight_deadlines():
+    # Deadlines this tight defeat SC-MDC-TA-strict and OR-Tools' own first-solution
+    # heuristic (it searched its whole share for nothing); with droppable tasks the
+    # search starts and serves them all. The generator's witness shows a plan exists.
+    from mdcopt.models.budget import TimeBudget
+    from mdcopt.models.routing import heuristic_start, ortools_routes, ortools_searches
+
+    instance = generate(1, ScenarioConfig(tasks=50, deadline_slack="0.1-0.4"))
+    assert heuristic_start(instance) is None
+    assert ortools_routes(instance, "avg", 1.0) is None
+    plans = ortools_searches(instance, "avg", TimeBudget(2.0), None)
+    assert plans and all(sum(map(len, routes)) == instance.n for _, routes in plans)
+    scored = evaluate(instance, Plan.from_indices(instance, plans[0][1]), objective="avg")
+    assert scored.feasible

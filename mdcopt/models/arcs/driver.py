@@ -43,13 +43,14 @@ from mdcopt.models.arcs.cuts import (
 from mdcopt.models.arcs.model import (
     DEPOT,
     ArcModelData,
+    add_time_flows,
     build_arc_model,
     plan_cost_s,
     plan_of,
     read_solution,
     set_plan,
 )
-from mdcopt.models.budget import TimeUp
+from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs, solve_appsi
 from mdcopt.result import Objective
@@ -59,6 +60,12 @@ LP_CUT_ROUNDS = 200
 """Separation rounds of one LP before its integer solve."""
 
 FAILURES_TO_GIVE_UP = 3
+
+TIME_FLOW_GAP_SHARE = 0.25
+"""Share of the root LP's gap to the best plan the time flows must close to stay in."""
+
+TIME_FLOW_TRIAL_SHARE = 0.2
+"""Share of the time left the root LP with the time flows may take."""
 
 
 @dataclass
@@ -102,6 +109,7 @@ class ArcLoop:
         self.branches = route_branches(ctx.instance.m, ctx.objective)
         self.root_bound = -math.inf
         self.rounds = self.cuts = 0
+        self.time_flows = False
 
     # ----- bounds -----------------------------------------------------------------------
     def bound_s(self) -> float:
@@ -123,21 +131,26 @@ class ArcLoop:
         for var in self.model.x.values():
             var.domain = domain
 
-    def lp_with_cuts(self, fewest: int, most: int) -> float | None:
+    def lp_with_cuts(self, fewest: int, most: int, rounds: int = LP_CUT_ROUNDS,
+                     budget: TimeBudget | None = None, opt: Any = None) -> float | None:
         """Solve the LP of route counts ``fewest..most`` with every violated
-        connectivity cut; returns its bound (inf: infeasible; None: stopped early)."""
+        connectivity cut (at most ``rounds`` separation rounds, within ``budget``,
+        by default the solve's, with the persistent solver ``opt``, by default the
+        loop's); returns its bound (inf: infeasible; None: stopped early)."""
+        budget = budget or self.ctx.budget
+        opt = opt or self.opt
         self.model.routes_min.set_value(fewest)
         self.model.routes_max.set_value(most)
         self.set_relaxed(True)
-        self.opt.config.warmstart = False
+        opt.config.warmstart = False
         value = None
         try:
-            for _ in range(LP_CUT_ROUNDS):
-                res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=False)
+            for _ in range(rounds):
+                res = solve_appsi(opt, self.model, budget, mip=False)
                 if res.termination_condition == TerminationCondition.infeasible:
                     return math.inf
                 if res.termination_condition != TerminationCondition.optimal:
-                    self.ctx.budget.check()
+                    budget.check()
                     return value
                 res.solution_loader.load_vars()
                 value = float(res.best_objective_bound)
@@ -177,10 +190,43 @@ class ArcLoop:
         value = self.lp_with_cuts(1, self.ctx.instance.m)
         if value is None:
             return
-        self.root_bound = value
+        self._raise_root(value, "arc root LP")
+        if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
+            self._try_time_flows(value)
+
+    def _raise_root(self, value: float, source: str) -> None:
+        self.root_bound = max(self.root_bound, value)
         for branch in self.branches:
             branch.bound_s = max(branch.bound_s, value)
-        self._report_bound("arc root LP")
+        self._report_bound(source)
+
+    def _try_time_flows(self, without: float) -> None:
+        """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the
+        root LP by at least :data:`TIME_FLOW_GAP_SHARE` of its gap to the best plan (by
+        anything when there is no plan yet): there the deadlines bind, and the flows
+        spare the integer solves their late routes; elsewhere they only slow every
+        solve (``paper/exact.md``, section 4). The trial LP gets at most
+        :data:`TIME_FLOW_TRIAL_SHARE` of the time left."""
+        add_time_flows(self.model, self.data)
+        trial = self.ctx.budget.share(TIME_FLOW_TRIAL_SHARE * self.ctx.budget.left_s())
+        try:
+            # In a solver of its own: the loop's persistent one never sees flows that are
+            # dropped (taking thousands of rows out of it again takes longer than the LP).
+            value = self.lp_with_cuts(1, self.ctx.instance.m, rounds=1, budget=trial,
+                                      opt=exact_highs())
+        except TimeUp:
+            if self.ctx.budget.expired:
+                raise
+            value = None
+        if value is not None:
+            self._raise_root(value, "arc root LP with time flows")  # proven either way
+            lift = value - without
+            if self.ctx.routes is None:
+                self.time_flows = lift > 0
+            else:
+                self.time_flows = lift >= TIME_FLOW_GAP_SHARE * (self.ctx.value_s - without)
+        if not self.time_flows:
+            self.model.del_component(self.model.deadline_15d_flows)
 
     # ----- branches ---------------------------------------------------------------------
     def step(self) -> bool:
@@ -227,6 +273,8 @@ class ArcLoop:
             branch.bound_s, branch.closed = math.inf, True
         elif status == TerminationCondition.optimal:
             self._separate(branch, res)
+        else:  # stopped: the solutions it found on the way may still be plans
+            self.cuts += self._recorded(set())
         # Before the budget's check: a solve the time limit stopped has proved its bound too.
         self._report_bound("arc branch MIP")
         if status not in (TerminationCondition.infeasible, TerminationCondition.optimal):
@@ -245,7 +293,13 @@ class ArcLoop:
             self.ctx.offer(plan, "arc model")
             optimum = plan_cost_s(self.data, self.ctx.objective, plan)
             branch.bound_s, branch.closed = max(branch.bound_s, optimum), True
+        self.cuts += added + self._recorded(seen)
+
+    def _recorded(self, seen: set[tuple[int, ...]]) -> int:
+        """Cuts for the improving solutions HiGHS reported during the last solve; those
+        that break none are plans, offered. Returns how many cuts were added."""
         assert self.found is not None
+        added = 0
         for values in self.found.take():
             other = recorded_solution(self.model, self.data, self.arcs, values)
             if other is None:
@@ -255,11 +309,14 @@ class ArcLoop:
                 self.ctx.offer(plan_of(self.ctx.instance, self.data, other[0]),
                                "arc model, improving solution")
             added += new
-        self.cuts += added
+        return added
 
     def outcome(self) -> Outcome:
         """Closed when every branch is; infeasible when they all closed without a plan."""
-        self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts)
+        self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
+                              arc_deadline_cuts=len(self.model.deadline_15d_cuts),
+                              arc_energy_cuts=len(self.model.energy_15c_cuts),
+                              arc_time_flows=self.time_flows)
         if not all(b.closed for b in self.branches):
             return Outcome()
         if self.ctx.routes is None:

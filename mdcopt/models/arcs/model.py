@@ -311,3 +311,78 @@ def plan_of(instance: Instance, data: ArcModelData, routes: list[list[list[int]]
         for i, route in zip(data.classes[c], class_routes, strict=False):
             plan[i] = [int(data.datas[c].tasks[b - 1]) for b in route]
     return plan
+
+
+# ----- deadlines as time flows (for tight deadlines) -------------------------------------
+def time_balance_rule(blk: pyo.Block, c: int, a: int) -> pyo.Expression:
+    """(15d) as a flow: the time carried out of task node a is the time carried in
+    plus the legs flown out of it."""
+    model = blk.model()
+    ins, outs = model.into[c, a], model.out_of[c, a]
+    if a == DEPOT or not (ins or outs):
+        return pyo.Constraint.Skip
+    return (sum(blk.finish_s[arc] for arc in outs) == sum(blk.finish_s[arc] for arc in ins)
+            + sum(model.leg_s[arc] * model.x[arc] for arc in outs))
+
+
+def time_start_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """A route's first leg carries its own time."""
+    if a != DEPOT:
+        return pyo.Constraint.Skip
+    model = blk.model()
+    return blk.finish_s[c, a, b] == model.leg_s[c, a, b] * model.x[c, a, b]
+
+
+def time_earliest_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """The time carried on a flown leg is at least the earliest completion at its head."""
+    model = blk.model()
+    earliest = blk.earliest_s[c, a] + model.leg_s[c, a, b]
+    return blk.finish_s[c, a, b] >= earliest * model.x[c, a, b]
+
+
+def time_latest_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """... and at most the latest (the head's deadline); 0 when the leg is not flown."""
+    model = blk.model()
+    latest = min(blk.latest_s[c, b], blk.latest_s[c, a] + model.leg_s[c, a, b])
+    return blk.finish_s[c, a, b] <= latest * model.x[c, a, b]
+
+
+def _time_windows(model: pyo.ConcreteModel, data: ArcModelData
+                  ) -> tuple[dict[tuple[int, int], float], dict[tuple[int, int], float]]:
+    """Earliest and latest completion at every node of every class, s (the depot's
+    latest: the longest any route can take, for the legs home)."""
+    earliest: dict[tuple[int, int], float] = {}
+    latest: dict[tuple[int, int], float] = {}
+    for c, cd in enumerate(data.datas):
+        longest_in = [max(model.leg_s[arc] for arc in model.into[c, b])
+                      for b in range(1, cd.size + 1) if model.into[c, b]]
+        route_max = float(sum(longest_in) + cd.back_s.max(initial=0.0))
+        earliest[c, DEPOT], latest[c, DEPOT] = 0.0, route_max
+        for b in range(1, cd.size + 1):
+            earliest[c, b] = float(cd.out_s[b - 1] + cd.tran_s[b - 1])
+            latest[c, b] = float(min(cd.finish_cap_s[b - 1], route_max))
+    return earliest, latest
+
+
+def add_time_flows(model: pyo.ConcreteModel, data: ArcModelData) -> pyo.Block:
+    """Deadlines (15d) as Gavish-Graves time flows, in the block ``deadline_15d_flows``:
+    ``finish_s`` on every leg is the completion time at its head when the leg is flown
+    (0 otherwise), carried by a balance at each task and kept within the head's
+    deadline, so that no integer solution is late or holds a loop. Worth it only
+    where deadlines bind (``paper/exact.md``, section 4); delete the block to drop it."""
+    earliest, latest = _time_windows(model, data)
+    blk = model.deadline_15d_flows = pyo.Block(doc="deadlines (15d) as time flows")
+    blk.earliest_s = pyo.Param(list(earliest), initialize=earliest,
+                               doc="earliest completion at a node, s")
+    blk.latest_s = pyo.Param(list(latest), initialize=latest,
+                             doc="latest completion at a node (its deadline), s")
+    blk.finish_s = pyo.Var(model.A, domain=pyo.NonNegativeReals,
+                           doc="completion time at the leg's head if flown, else 0, s")
+    blk.start = pyo.Constraint(model.A, rule=time_start_rule, doc="first leg: its own time, s")
+    blk.balance = pyo.Constraint(list(model.into), rule=time_balance_rule,
+                                 doc="time out = time in + legs out, s")
+    blk.earliest = pyo.Constraint(model.A, rule=time_earliest_rule,
+                                  doc="time carried >= earliest completion, s")
+    blk.latest = pyo.Constraint(model.A, rule=time_latest_rule,
+                                doc="time carried <= latest completion (deadline), s")
+    return blk
