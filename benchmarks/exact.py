@@ -47,8 +47,9 @@ def row(label: str, result: Result, wall_s: float, known: float | None = None) -
     def f(v: float | None) -> str:
         return "-" if v is None else f"{v:.6f}"
     gap = "-" if result.gap is None else f"{100 * result.gap:.4f}%"
+    objective = result.objective_s if result.feasible else None  # no plan: nothing to show
     extra = "" if known is None else f"  known {known:.6f}"
-    return (f"{label:<34} {result.status:<11} obj {f(result.objective_s):>14} "
+    return (f"{label:<34} {result.status:<11} obj {f(objective):>14} "
             f"bound {f(result.bound_s):>14} gap {gap:>9} wall {wall_s:7.2f}s{extra}")
 
 

@@ -3,8 +3,8 @@
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Task, Uav
-from mdcopt.plan import Plan
 from mdcopt.models.routing import solve_ortools
+from mdcopt.plan import Plan
 
 from ..conftest import make_instance
 from .test_exact import tiny

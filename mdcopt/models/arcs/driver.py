@@ -8,7 +8,9 @@ for the improving solutions HiGHS reported on the way
 1. **Root.** The LP over every number of routes with every violated connectivity cut
    (separated exactly by max-flow): a bound for all branches, so the reported bound is
    never the trivial one once the root is solved (and an LP the time limit stops keeps
-   its last round's bound).
+   its last round's bound). Where the deadlines bind (the root LP with them as time
+   flows closes a quarter of its gap to the best plan), the flows stay in the model
+   and no integer solution is late (:func:`ArcLoop._try_time_flows`).
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
    branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
    connectivity cuts; then each round takes the open branch with the lowest bound,

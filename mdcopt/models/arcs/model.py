@@ -26,7 +26,10 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   most one battery per entry (:func:`energy_cut`); added for the task set of each
   route of a solution that needs more than the battery.
 
-See ``paper/exact.md`` (section 4) for why each cut is valid.
+Where deadlines bind, :func:`add_time_flows` adds them as time flows (the block
+``deadline_15d_flows``), so that no integer solution is late.
+
+See ``paper/exact.md`` (section 4) for why each cut (and the flows) is valid.
 
 The objective is linear in the legs: a route's completion time is the sum of its leg
 times and transmission times, so ``avg`` = (1/m) sum over legs of (flight time +
