@@ -155,6 +155,14 @@ def _fly(model, data, c, routes):
             model.x[c, a, b].set_value(1)
 
 
+def _random_shared_model(seed):
+    """A random generator from ``seed`` and the arc model of a shared-depot instance
+    it picks."""
+    rng = np.random.default_rng(seed)
+    model, data = build_arc_model(shared_depot(int(rng.integers(0, 8))), "avg")
+    return rng, model, data
+
+
 def _route_j(cd, route):
     """Energy of a route of class nodes 1..k, J."""
     return route_energy_j(cd, [b - 1 for b in route])
@@ -165,9 +173,7 @@ def _route_j(cd, route):
 def test_energy_cut_holds_for_routes_within_the_battery(seed):
     # The cut is claimed valid for every task set S, also for routes that enter S
     # several times: random routes within the battery, random S.
-    rng = np.random.default_rng(seed)
-    instance = shared_depot(int(rng.integers(0, 8)))
-    model, data = build_arc_model(instance, "avg")
+    rng, model, data = _random_shared_model(seed)
     cd = data.datas[0]
     routes, route = [], []
     for b in (rng.permutation(cd.size) + 1).tolist():
@@ -310,9 +316,7 @@ def _flows_hold(model) -> bool:
 def test_time_flows_hold_exactly_for_routes_within_the_deadlines(seed):
     # The flows must keep every route that meets its deadlines and no route that
     # misses one: random routes (late or not), the times they determine.
-    rng = np.random.default_rng(seed)
-    instance = shared_depot(int(rng.integers(0, 8)))
-    model, data = build_arc_model(instance, "avg")
+    rng, model, data = _random_shared_model(seed)
     add_time_flows(model, data)
     cd = data.datas[0]
     order = (rng.permutation(cd.size) + 1).tolist()

@@ -67,7 +67,10 @@ TIME_FLOW_GAP_SHARE = 0.25
 """Share of the root LP's gap to the best plan the time flows must close to stay in."""
 
 TIME_FLOW_TRIAL_SHARE = 0.2
-"""Share of the time left the root LP with the time flows may take."""
+"""Share of the time left the root LP with the time flows may take at most..."""
+
+TIME_FLOW_TRIAL_MIN_S = 2.0
+"""... and the time it may take even after a quicker root LP, s."""
 
 
 @dataclass
@@ -189,12 +192,13 @@ class ArcLoop:
 
     def root(self) -> None:
         """Step 1: the LP over every number of routes."""
+        started = self.ctx.budget.elapsed_s()
         value = self.lp_with_cuts(1, self.ctx.instance.m)
         if value is None:
             return
         self._raise_root(value, "arc root LP")
         if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
-            self._try_time_flows(value)
+            self._try_time_flows(value, self.ctx.budget.elapsed_s() - started)
 
     def _raise_root(self, value: float, source: str) -> None:
         self.root_bound = max(self.root_bound, value)
@@ -202,15 +206,17 @@ class ArcLoop:
             branch.bound_s = max(branch.bound_s, value)
         self._report_bound(source)
 
-    def _try_time_flows(self, without: float) -> None:
+    def _try_time_flows(self, without: float, root_s: float) -> None:
         """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the
         root LP by at least :data:`TIME_FLOW_GAP_SHARE` of its gap to the best plan (by
         anything when there is no plan yet): there the deadlines bind, and the flows
         spare the integer solves their late routes; elsewhere they only slow every
-        solve (``paper/exact.md``, section 4). The trial LP gets at most
-        :data:`TIME_FLOW_TRIAL_SHARE` of the time left."""
+        solve (``paper/exact.md``, section 4). The trial LP gets no more time than
+        the root LP took (``root_s``, at least :data:`TIME_FLOW_TRIAL_MIN_S`) and at
+        most :data:`TIME_FLOW_TRIAL_SHARE` of the time left."""
         add_time_flows(self.model, self.data)
-        trial = self.ctx.budget.share(TIME_FLOW_TRIAL_SHARE * self.ctx.budget.left_s())
+        trial = self.ctx.budget.share(min(max(root_s, TIME_FLOW_TRIAL_MIN_S),
+                                          TIME_FLOW_TRIAL_SHARE * self.ctx.budget.left_s()))
         try:
             # In a solver of its own: the loop's persistent one never sees flows that are
             # dropped (taking thousands of rows out of it again takes longer than the LP).
