@@ -264,6 +264,32 @@ def test_a_mip_the_time_limit_stops_keeps_its_bound(monkeypatch):
     assert ctx.bound_s == pytest.approx(above)
 
 
+def test_a_mip_the_time_limit_stops_keeps_the_plans_it_found(monkeypatch):
+    # HiGHS may report an improving solution that breaks no cut before the limit stops
+    # the solve: that plan must reach the result, not be dropped with the solve.
+    from mdcopt.models.arcs import driver
+    from mdcopt.models.budget import TimeUp
+
+    instance = shared_depot(1)
+    optimum, plan = brute_force(instance, "avg")
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    loop = driver.ArcLoop(ctx)
+    loop.root()
+    assert ctx.routes is None
+    set_plan(loop.model, loop.data, plan)
+    found = np.array([loop.model.x[arc].value for arc in loop.arcs], dtype=float)
+
+    def stopped(opt, model, budget, mip):
+        loop.found.solutions.append(found)  # as HiGHS's callback would
+        budget.interrupt()
+        return _Stopped(loop.root_bound)
+
+    monkeypatch.setattr(driver, "solve_appsi", stopped)
+    with pytest.raises(TimeUp):
+        loop._integer(loop.branches[0])
+    assert ctx.routes is not None and ctx.value_s == pytest.approx(optimum, rel=1e-9)
+
+
 def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
     # Time runs out between two separation rounds of the root LP: the first round's
     # bound is proven and must reach the result.

@@ -313,7 +313,7 @@ class ArcLoop:
             if other is None:
                 continue
             new = solution_cuts(self.model, self.data, *other, seen)
-            if not new and not other[1]:
+            if not new and not any(other[1]):  # per class, its loops: none
                 self.ctx.offer(plan_of(self.ctx.instance, self.data, other[0]),
                                "arc model, improving solution")
             added += new
