@@ -80,20 +80,22 @@ def solve_appsi(opt: Any, model: Any, budget: TimeBudget, mip: bool) -> Any:
         if highs is not None:
             stop_on_interrupt(highs, budget)
         opt._mdcopt_watched = highs
-    opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
-    # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
-    with LoggingIntercept(level=logging.WARNING):
-        res = opt.solve(model)
+    res = _run(opt, model, highs, budget, mip)
     if (not mip and highs is not None and hasattr(highs, "clearSolver")
             and res.termination_condition == TerminationCondition.unknown):
         # Seen in HiGHS 1.16: an LP re-solved from the basis of a model that has since
         # gained many rows (the time flows) ends "unknown" where a cold start proves it
         # infeasible. Once more from scratch.
         highs.clearSolver()
-        opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
-        with LoggingIntercept(level=logging.WARNING):
-            res = opt.solve(model)
+        res = _run(opt, model, highs, budget, mip)
     return res
+
+
+def _run(opt: Any, model: Any, highs: Any, budget: TimeBudget, mip: bool) -> Any:
+    opt.config.time_limit = run_time_limit_s(highs, budget.call_limit_s(), mip)
+    # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
+    with LoggingIntercept(level=logging.WARNING):
+        return opt.solve(model)
 
 
 class ImprovingSolutions:

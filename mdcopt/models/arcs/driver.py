@@ -114,7 +114,11 @@ class ArcLoop:
         self.branches = route_branches(ctx.instance.m, ctx.objective)
         self.root_bound = -math.inf
         self.rounds = self.cuts = 0
-        self.time_flows = False
+
+    @property
+    def time_flows(self) -> bool:
+        """Whether the model holds the deadlines as time flows."""
+        return self.model.component("deadline_15d_flows") is not None
 
     # ----- bounds -----------------------------------------------------------------------
     def bound_s(self) -> float:
@@ -226,14 +230,13 @@ class ArcLoop:
             if self.ctx.budget.expired:
                 raise
             value = None
+        keep = False
         if value is not None:
             self._raise_root(value, "arc root LP with time flows")  # proven either way
             lift = value - without
-            if self.ctx.routes is None:
-                self.time_flows = lift > 0
-            else:
-                self.time_flows = lift >= TIME_FLOW_GAP_SHARE * (self.ctx.value_s - without)
-        if not self.time_flows:
+            keep = lift > 0 if self.ctx.routes is None else (
+                lift >= TIME_FLOW_GAP_SHARE * (self.ctx.value_s - without))
+        if not keep:
             self.model.del_component(self.model.deadline_15d_flows)
 
     # ----- branches ---------------------------------------------------------------------
