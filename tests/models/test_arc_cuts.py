@@ -21,6 +21,7 @@ from mdcopt.models.arcs.cuts import (
     violated_sets,
 )
 from mdcopt.models.arcs.driver import route_branches, solve_arcs
+from mdcopt.models.arcs.makespan_cuts import RouteTimeSeparator, route_time_cut
 from mdcopt.models.arcs.model import (
     add_time_flows,
     build_arc_model,
@@ -386,3 +387,60 @@ def test_arc_model_with_time_flows_matches_exhaustive_search(seed, objective, mo
     monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
     _check(shared_depot(seed), objective)
     _check(tiny(seed, n_max=6), objective)
+
+
+def _route_s(model, c, route):
+    """Completion time of a route of class c (nodes 1..k, home included), s."""
+    nodes = [0, *route, 0]
+    return sum(model.leg_s[c, a, b] for a, b in itertools.pairwise(nodes))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_route_time_cut_holds_for_routes_within_the_cap(seed):
+    # Claimed valid for every task set S and every route that finishes within the cap,
+    # also one entering S several times: a random route of one UAV, the cap at its
+    # own completion time (the tightest), random S.
+    rng = np.random.default_rng(seed)
+    instance = shared_depot(int(rng.integers(0, 8)))
+    model, data = build_arc_model(instance, "makespan")
+    cd = data.datas[0]
+    route = [b for b in (rng.permutation(cd.size) + 1).tolist() if rng.random() < 0.8] or [1]
+    _fly(model, data, 0, [route])
+    cap_s = _route_s(model, 0, route)
+    nodes = {b for b in range(1, cd.size + 1) if rng.random() < 0.5} or {route[0]}
+    route_time_cut(model, data, 0, nodes, cap_s)
+    cut = model.route_time_cuts[len(model.route_time_cuts)]
+    assert pyo.value(cut.body) <= 1e-9 * cap_s
+
+
+def test_route_time_cuts_cut_off_half_an_overlong_route():
+    # The makespan LP may fly a UAV half of a long route and half of a short one, its
+    # mean within z; with the cap below the long route, the separator finds a set
+    # whose cut that solution breaks.
+    instance = shared_depot(2)
+    model, data = build_arc_model(instance, "makespan")
+    cd = data.datas[0]
+    long_route, short_route = list(range(1, cd.size + 1)), [1]
+    for var in model.x.values():
+        var.set_value(0)
+    for route in (long_route, short_route):
+        for a, b in itertools.pairwise([0, *route, 0]):
+            model.x[0, a, b].set_value(model.x[0, a, b].value + 0.5)
+    cap_s = (_route_s(model, 0, long_route) + _route_s(model, 0, short_route)) / 2
+    assert RouteTimeSeparator(model, data).separate(model, data, cap_s) >= 1
+    cut = model.route_time_cuts[1]
+    assert pyo.value(cut.body) > 0
+
+
+def test_makespan_solves_separate_route_time_cuts():
+    # The brute-force comparisons above (makespan) run with the route-time cuts: they
+    # are really separated on these instances (where OR-Tools' plan gives the cap).
+    from mdcopt.models.exact import solve_exact
+
+    added = 0
+    for seed in range(8):
+        result = solve_exact(shared_depot(seed), "makespan", 30.0, model="arcs")
+        assert result.status in ("optimal", "infeasible")
+        added += result.extra["exact"].get("arc_route_time_cuts", 0)
+    assert added > 0

@@ -6,10 +6,15 @@ each is valid).
   solutions by max-flow (:func:`violated_sets`, :func:`violated_class_sets`), and a
   DFJ cut for each loop of an integer solution (:func:`subtour_cut`);
 * ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline;
-* ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`).
+* ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`), one
+  case of :func:`resource_cut` (the makespan's route-time cuts are the other:
+  :mod:`mdcopt.models.arcs.makespan_cuts`).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
@@ -122,18 +127,30 @@ def energy_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: set[
     battery).
     """
     cd = data.datas[c]
-    cap = cd.battery_cap_j
+    resource_cut(model, c, nodes, model.leg_j, lambda u: _reach_j(cd, u),
+                 lambda w: _home_j(cd, w), cd.battery_cap_j, model.energy_15c_cuts)
+
+
+def resource_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], leg: Any,
+                 reach: Callable[[int], float], home: Callable[[int], float], cap: float,
+                 cuts: pyo.ConstraintList) -> None:
+    """Add to ``cuts`` the cut of class c and task node set S for a resource that
+    grows along a route by ``leg[arc]`` and that a route may spend at most ``cap``
+    of, with ``reach(u)`` the least spent before leaving u and ``home(w)`` the least
+    still needed after arriving at w (both 0 at the depot): the energy cut
+    (:func:`energy_cut`) and the makespan's route-time cut
+    (:func:`mdcopt.models.arcs.makespan_cuts.route_time_cut`)."""
     terms = []
     for arc in model.arcs_of[c]:
         _, a, b = arc
         if a in nodes:
-            coef = model.leg_j[arc] + (0.0 if b in nodes else _home_j(cd, b))
+            coef = leg[arc] + (0.0 if b in nodes else home(b))
         elif b in nodes:
-            coef = model.leg_j[arc] - cap + _reach_j(cd, a)
+            coef = leg[arc] - cap + reach(a)
         else:
             continue
         terms.append(coef * model.x[arc])
-    model.energy_15c_cuts.add(sum(terms) <= 0)
+    cuts.add(sum(terms) <= 0)
 
 
 def cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:

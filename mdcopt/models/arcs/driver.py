@@ -42,6 +42,7 @@ from mdcopt.models.arcs.cuts import (
     violated_class_sets,
     violated_sets,
 )
+from mdcopt.models.arcs.makespan_cuts import RouteTimeSeparator
 from mdcopt.models.arcs.model import (
     DEPOT,
     ArcModelData,
@@ -56,7 +57,7 @@ from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs, solve_appsi
 from mdcopt.result import Objective
-from mdcopt.tolerances import proves
+from mdcopt.tolerances import OPTIMALITY_RTOL, proves
 
 LP_CUT_ROUNDS = 200
 """Separation rounds of one LP before its integer solve."""
@@ -114,6 +115,10 @@ class ArcLoop:
         self.branches = route_branches(ctx.instance.m, ctx.objective)
         self.root_bound = -math.inf
         self.rounds = self.cuts = 0
+        # The makespan's route-time cuts compare legs with the best plan's makespan, a
+        # value of the real legs: not of shortened ones.
+        self.route_time = (RouteTimeSeparator(self.model, self.data)
+                           if ctx.objective == "makespan" and not ctx.shortened else None)
 
     @property
     def time_flows(self) -> bool:
@@ -178,9 +183,18 @@ class ArcLoop:
             cut_into(self.model, tasks)
         for c, nodes, t in class_sets:
             class_cut(self.model, c, nodes, t)
-        added = len(sets) + len(class_sets)
+        added = len(sets) + len(class_sets) + self._separate_route_time()
         self.cuts += added
         return added
+
+    def _separate_route_time(self) -> int:
+        """Makespan: the route-time cuts the LP solution breaks, with the best plan's
+        makespan as the cap (a hair above it, so that float noise in the legs' sums
+        never cuts off a plan as good)."""
+        if self.route_time is None or self.ctx.routes is None:
+            return 0
+        cap_s = self.ctx.value_s + OPTIMALITY_RTOL * max(1.0, self.ctx.value_s)
+        return self.route_time.separate(self.model, self.data, cap_s)
 
     def _keep_lp_bound(self, fewest: int, most: int, value: float | None) -> None:
         """The last complete round's bound of an LP the time limit stopped: proven for
@@ -327,6 +341,7 @@ class ArcLoop:
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
+                              arc_route_time_cuts=len(self.model.route_time_cuts),
                               arc_time_flows=self.time_flows)
         if not all(b.closed for b in self.branches):
             return Outcome()

@@ -231,6 +231,9 @@ def build_arc_model(instance: Instance, objective: Objective = "avg", shorten: b
         doc="route prefixes that miss a deadline (15d), added lazily")
     model.energy_15c_cuts = pyo.ConstraintList(
         doc="routes that need more than the battery (15c), added lazily")
+    model.route_time_cuts = pyo.ConstraintList(
+        doc="makespan: a UAV's legs touching a task set within the best plan's makespan, "
+            "s (valid for every plan at least as good)")
     if objective == "makespan":
         model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
         model.makespan_def = pyo.Constraint(model.C, rule=makespan_rule,
