@@ -15,7 +15,9 @@ for the improving solutions HiGHS reported on the way
    branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
    connectivity cuts; then each round takes the open branch with the lowest bound,
    solves its LP again (with the cuts added since), then its integer model, and adds
-   the cuts its integer solutions break. A branch closes when its bound
+   the cuts its integer solutions break. For ``makespan``, every LP round also adds
+   the route-time cuts it breaks (:mod:`mdcopt.models.arcs.makespan_cuts`), capped at
+   the best plan's makespan. A branch closes when its bound
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
    (then that optimum is a plan). Every model solved is a relaxation of its branch, so
    the bound is max(root bound, least bound over the branches).
@@ -176,7 +178,8 @@ class ArcLoop:
         return value
 
     def _separate_lp(self) -> int:
-        """Add the connectivity cuts the LP solution breaks; returns how many."""
+        """Add the connectivity cuts the LP solution breaks (and for ``makespan`` the
+        route-time cuts); returns how many."""
         sets = violated_sets(self.model, self.ctx.instance.n)
         class_sets = violated_class_sets(self.model, self.data)
         for tasks in sets:

@@ -25,6 +25,8 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   spent before each task S is entered from and after each task it is left to, use at
   most one battery per entry (:func:`energy_cut`); added for the task set of each
   route of a solution that needs more than the battery.
+* ``route_time_cuts`` (makespan): the same cut with times against the best plan's
+  makespan, separated on LP solutions (:mod:`mdcopt.models.arcs.makespan_cuts`).
 
 Where deadlines bind, :func:`add_time_flows` adds them as time flows (the block
 ``deadline_15d_flows``), so that no integer solution is late.
