@@ -29,7 +29,7 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
-from mdcopt.models.classes import route_energy_j
+from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
 
@@ -389,10 +389,9 @@ def test_arc_model_with_time_flows_matches_exhaustive_search(seed, objective, mo
     _check(tiny(seed, n_max=6), objective)
 
 
-def _route_s(model, c, route):
-    """Completion time of a route of class c (nodes 1..k, home included), s."""
-    nodes = [0, *route, 0]
-    return sum(model.leg_s[c, a, b] for a, b in itertools.pairwise(nodes))
+def _route_s(cd, route):
+    """Completion time of a route of class nodes 1..k (home included), s."""
+    return route_cost_s(cd, [b - 1 for b in route])
 
 
 @settings(max_examples=60, deadline=None)
@@ -407,7 +406,7 @@ def test_route_time_cut_holds_for_routes_within_the_cap(seed):
     cd = data.datas[0]
     route = [b for b in (rng.permutation(cd.size) + 1).tolist() if rng.random() < 0.8] or [1]
     _fly(model, data, 0, [route])
-    cap_s = _route_s(model, 0, route)
+    cap_s = _route_s(cd, route)
     nodes = {b for b in range(1, cd.size + 1) if rng.random() < 0.5} or {route[0]}
     route_time_cut(model, data, 0, nodes, cap_s)
     cut = model.route_time_cuts[len(model.route_time_cuts)]
@@ -427,8 +426,8 @@ def test_route_time_cuts_cut_off_half_an_overlong_route():
     for route in (long_route, short_route):
         for a, b in itertools.pairwise([0, *route, 0]):
             model.x[0, a, b].set_value(model.x[0, a, b].value + 0.5)
-    cap_s = (_route_s(model, 0, long_route) + _route_s(model, 0, short_route)) / 2
-    assert RouteTimeSeparator(model, data).separate(model, data, cap_s) >= 1
+    cap_s = (_route_s(cd, long_route) + _route_s(cd, short_route)) / 2
+    assert RouteTimeSeparator(model, data).separate(cap_s) >= 1
     cut = model.route_time_cuts[1]
     assert pyo.value(cut.body) > 0
 

@@ -197,7 +197,7 @@ class ArcLoop:
         if self.route_time is None or self.ctx.routes is None:
             return 0
         cap_s = self.ctx.value_s + OPTIMALITY_RTOL * max(1.0, self.ctx.value_s)
-        return self.route_time.separate(self.model, self.data, cap_s)
+        return self.route_time.separate(cap_s)
 
     def _keep_lp_bound(self, fewest: int, most: int, value: float | None) -> None:
         """The last complete round's bound of an LP the time limit stopped: proven for

@@ -72,47 +72,56 @@ class _ClassLegs:
 
 
 class RouteTimeSeparator:
-    """Finds task sets whose route-time cut an LP solution breaks (see the module)."""
+    """Finds the task sets whose route-time cut an LP solution of ``model`` breaks,
+    and adds their cuts (see the module)."""
 
     def __init__(self, model: pyo.ConcreteModel, data: ArcModelData):
-        self._legs = [self._class_legs(model, data, c) for c in range(len(data.datas))]
+        self.model, self.data = model, data
+        self._legs = [self._class_legs(c) for c in range(len(data.datas))]
 
-    @staticmethod
-    def _class_legs(model: pyo.ConcreteModel, data: ArcModelData, c: int) -> _ClassLegs:
-        arcs = list(model.arcs_of[c])
-        size = data.datas[c].size
+    def _class_legs(self, c: int) -> _ClassLegs:
+        arcs = list(self.model.arcs_of[c])
+        size = self.data.datas[c].size
         rows = np.array([a for _, a, _ in arcs], dtype=np.intp)
         cols = np.array([b for _, _, b in arcs], dtype=np.intp)
         time = np.zeros((size + 1, size + 1))
-        time[rows, cols] = [float(model.leg_s[arc]) for arc in arcs]
-        reach = np.array([reach_s(data, c, v) for v in range(size + 1)])
-        home = np.array([home_s(data, c, v) for v in range(size + 1)])
+        time[rows, cols] = [float(self.model.leg_s[arc]) for arc in arcs]
+        reach = np.array([reach_s(self.data, c, v) for v in range(size + 1)])
+        home = np.array([home_s(self.data, c, v) for v in range(size + 1)])
         return _ClassLegs(arcs, rows, cols, time, reach, home)
 
-    def separate(self, model: pyo.ConcreteModel, data: ArcModelData, cap_s: float) -> int:
+    def separate(self, cap_s: float) -> int:
         """Add the cuts (capacity ``cap_s``) of the sets the loaded LP solution breaks
         most; returns how many were added."""
         added = 0
         for c, legs in enumerate(self._legs):
             flown = np.zeros_like(legs.time_s)
-            flown[legs.rows, legs.cols] = [model.x[arc].value or 0.0 for arc in legs.arcs]
-            for nodes in _violated_sets(legs, flown, cap_s):
-                route_time_cut(model, data, c, nodes, cap_s)
+            flown[legs.rows, legs.cols] = [self.model.x[arc].value or 0.0
+                                           for arc in legs.arcs]
+            for nodes in _violated_sets(_CutTerms(legs, flown, cap_s), flown):
+                route_time_cut(self.model, self.data, c, nodes, cap_s)
                 added += 1
         return added
 
 
-def _violation_s(inside: NDArray[np.bool_], legs: _ClassLegs, flown: NDArray[np.float64],
-                 cap_s: float) -> float:
-    """Left side minus right side of the cut of the node set ``inside``."""
-    outside = ~inside
-    within = (legs.time_s + legs.home_s[None, :] * outside[None, :]) * flown
-    entering = (legs.time_s - cap_s + legs.reach_s[:, None]) * flown
-    return float(within[inside].sum() + entering[np.ix_(outside, inside)].sum())
+class _CutTerms:
+    """The cut's term of every leg for one LP solution ``flown``, by where the leg
+    lies: computed once per separation, read at every step of every set's growth."""
+
+    def __init__(self, legs: _ClassLegs, flown: NDArray[np.float64], cap_s: float):
+        self.inner = legs.time_s * flown  # legs within S: t * x
+        self.leaving = (legs.time_s + legs.home_s[None, :]) * flown  # S -> w
+        self.entering = (legs.time_s - cap_s + legs.reach_s[:, None]) * flown  # u -> S
+        self.threshold = MIN_VIOLATION_RTOL * cap_s  # the least violation worth a cut
+
+    def violation_s(self, inside: NDArray[np.bool_]) -> float:
+        """Left side minus right side of the cut of the node set ``inside``."""
+        outside = ~inside
+        legs_out = np.where(outside[None, :], self.leaving, self.inner)
+        return float(legs_out[inside].sum() + self.entering[np.ix_(outside, inside)].sum())
 
 
-def _violated_sets(legs: _ClassLegs, flown: NDArray[np.float64], cap_s: float
-                   ) -> list[set[int]]:
+def _violated_sets(terms: _CutTerms, flown: NDArray[np.float64]) -> list[set[int]]:
     """The most violated distinct sets grown from each task the LP enters."""
     size = flown.shape[0] - 1
     linked = flown + flown.T
@@ -123,7 +132,7 @@ def _violated_sets(legs: _ClassLegs, flown: NDArray[np.float64], cap_s: float
             continue
         inside = np.zeros(size + 1, dtype=bool)
         inside[t] = True
-        best, best_set = MIN_VIOLATION_RTOL * cap_s, None
+        best, best_set = terms.threshold, None
         for _ in range(size - 1):
             pull = linked[inside].sum(axis=0)
             pull[inside] = -1.0
@@ -132,7 +141,7 @@ def _violated_sets(legs: _ClassLegs, flown: NDArray[np.float64], cap_s: float
             if pull[v] <= 0.0:
                 break
             inside[v] = True
-            violation = _violation_s(inside, legs, flown, cap_s)
+            violation = terms.violation_s(inside)
             if violation > best:
                 best, best_set = violation, inside.copy()
         if best_set is not None:
