@@ -187,7 +187,8 @@ def _incumbent(ctx: SolveContext) -> None:
     from its own first solution (:func:`mdcopt.models.routing.ortools_searches`)."""
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
-    share = ctx.budget.share(incumbent_budget_s(ctx.instance.n, ctx.budget.limit_s))
+    share = ctx.budget.share(incumbent_budget_s(ctx.instance.n, ctx.budget.limit_s,
+                                                ctx.objective))
     start = heuristic_start(ctx.instance)
     ctx.offer(start, "SC-MDC-TA-strict")
     for name, routes in ortools_searches(ctx.instance, ctx.objective, share, start,

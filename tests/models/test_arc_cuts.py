@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -14,6 +15,7 @@ from hypothesis import strategies as st
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.arcs import driver as driver_module
+from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
     energy_cut,
     route_cuts,
@@ -443,3 +445,52 @@ def test_makespan_solves_separate_route_time_cuts():
         assert result.status in ("optimal", "infeasible")
         added += result.extra["exact"].get("arc_route_time_cuts", 0)
     assert added > 0
+
+
+@functools.cache
+def _makespan_truth(seed: int) -> tuple[float, list[list[int]]] | None:
+    return brute_force(shared_depot(seed), "makespan")
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 7), ratio=st.floats(0.7, 1.3))
+def test_cap_probe_bounds_every_plan(seed, ratio):
+    # Claimed: with the route-time cuts at any cap T, min(probe LP, T) bounds every
+    # plan. Above the optimum the optimal plan satisfies the cuts; below it, T does.
+    truth = _makespan_truth(seed)
+    if truth is None:
+        return
+    optimum, plan = truth
+    ctx = SolveContext.create(shared_depot(seed), "makespan", 30.0)
+    assert ctx.offer(plan, "brute force")
+    loop = driver_module.ArcLoop(ctx)
+    cap_s = ratio * optimum
+    value = loop.probe_lp(cap_s, ctx.budget)
+    assert value is not None
+    assert min(value, cap_s) <= optimum * (1 + 1e-9)
+    assert len(loop.model.route_time_probe_cuts) == 0  # removed after the probe
+
+
+def test_cap_probes_run_and_stay_below_the_optimum():
+    # From a plan above the optimum (OR-Tools' for the mean completion time), the probes
+    # bisect over a range that holds the optimum: they raise the root bound, never past it.
+    from mdcopt.models.routing import ortools_routes
+
+    above = raised = 0
+    for seed in range(8):
+        truth = _makespan_truth(seed)
+        if truth is None:
+            continue
+        instance = shared_depot(seed)
+        ctx = SolveContext.create(instance, "makespan", 30.0)
+        if not ctx.offer(ortools_routes(instance, "avg", 0.2), "OR-Tools, avg"):
+            continue
+        loop = driver_module.ArcLoop(ctx)
+        root = loop.lp_with_cuts(1, instance.m)
+        assert root is not None
+        loop.raise_root(root, "root")
+        above += ctx.value_s > truth[0] * (1 + 1e-6)
+        assert probe_caps(loop) > 0 or ctx.gap_closed
+        raised += loop.root_bound > root + 1e-9
+        assert loop.root_bound <= truth[0] * (1 + 1e-9)
+    assert above >= 2 and raised >= 2

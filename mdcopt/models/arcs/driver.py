@@ -10,7 +10,9 @@ for the improving solutions HiGHS reported on the way
    never the trivial one once the root is solved (and an LP the time limit stops keeps
    its last round's bound). Where the deadlines bind (the root LP with them as time
    flows closes a quarter of its gap to the best plan), the flows stay in the model
-   and no integer solution is late (:func:`ArcLoop._try_time_flows`).
+   and no integer solution is late (:func:`ArcLoop._try_time_flows`). For
+   ``makespan``, cap probes then raise the root bound with the route-time cuts at caps
+   below the best plan (:mod:`mdcopt.models.arcs.cap_probes`).
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
    branch for ``makespan`` (:func:`route_branches`). First every branch's LP with the
    connectivity cuts; then each round takes the open branch with the lowest bound,
@@ -36,6 +38,7 @@ from typing import Any
 import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 
+from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
     class_cut,
     cut_into,
@@ -121,6 +124,8 @@ class ArcLoop:
         # value of the real legs: not of shortened ones.
         self.route_time = (RouteTimeSeparator(self.model, self.data)
                            if ctx.objective == "makespan" and not ctx.shortened else None)
+        self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
+        self.probes = 0
 
     @property
     def time_flows(self) -> bool:
@@ -196,14 +201,29 @@ class ArcLoop:
         never cuts off a plan as good)."""
         if self.route_time is None or self.ctx.routes is None:
             return 0
+        if self.probe_cap_s is not None:
+            return self.route_time.separate(self.probe_cap_s, self.model.route_time_probe_cuts)
         cap_s = self.ctx.value_s + OPTIMALITY_RTOL * max(1.0, self.ctx.value_s)
         return self.route_time.separate(cap_s)
+
+    def probe_lp(self, cap_s: float, budget: TimeBudget) -> float | None:
+        """The root LP with the route-time cuts at ``cap_s`` (a cap probe,
+        :mod:`mdcopt.models.arcs.cap_probes`), within ``budget``: its value (inf:
+        infeasible; None: stopped early). Its cuts are removed after it."""
+        self.probe_cap_s = cap_s
+        try:
+            return self.lp_with_cuts(1, self.ctx.instance.m, budget=budget)
+        finally:
+            self.probe_cap_s = None
+            self.model.route_time_probe_cuts.clear()
 
     def _keep_lp_bound(self, fewest: int, most: int, value: float | None) -> None:
         """The last complete round's bound of an LP the time limit stopped: proven for
         route counts ``fewest..most`` (the root's when that is every count)."""
         if value is None:
             return
+        if self.probe_cap_s is not None:  # the probe's cuts hold for plans within its cap
+            value = min(value, self.probe_cap_s)
         for branch in self.branches:
             if fewest <= branch.fewest and branch.most <= most:
                 branch.bound_s = max(branch.bound_s, value)
@@ -217,11 +237,14 @@ class ArcLoop:
         value = self.lp_with_cuts(1, self.ctx.instance.m)
         if value is None:
             return
-        self._raise_root(value, "arc root LP")
+        self.raise_root(value, "arc root LP")
         if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
             self._try_time_flows(value, self.ctx.budget.elapsed_s() - started)
+        if not self.ctx.gap_closed:
+            self.probes = probe_caps(self)
 
-    def _raise_root(self, value: float, source: str) -> None:
+    def raise_root(self, value: float, source: str) -> None:
+        """Take ``value``, proven for every number of routes, as the root bound."""
         self.root_bound = max(self.root_bound, value)
         for branch in self.branches:
             branch.bound_s = max(branch.bound_s, value)
@@ -249,7 +272,7 @@ class ArcLoop:
             value = None
         keep = False
         if value is not None:
-            self._raise_root(value, "arc root LP with time flows")  # proven either way
+            self.raise_root(value, "arc root LP with time flows")  # proven either way
             lift = value - without
             keep = lift > 0 if self.ctx.routes is None else (
                 lift >= TIME_FLOW_GAP_SHARE * (self.ctx.value_s - without))
@@ -345,6 +368,7 @@ class ArcLoop:
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
+                              arc_cap_probes=self.probes,
                               arc_time_flows=self.time_flows)
         if not all(b.closed for b in self.branches):
             return Outcome()

@@ -48,15 +48,17 @@ def home_s(data: ArcModelData, c: int, node: int) -> float:
 
 
 def route_time_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: set[int],
-                   cap_s: float) -> None:
+                   cap_s: float, cuts: pyo.ConstraintList | None = None) -> None:
     """Add the route-time cut of UAV class c (one UAV) for task node set S::
 
         sum over legs touching S of t * x + sum over legs S -> task w of home(w) * x
             <= sum over legs u -> S of (cap - reach(u)) * x
 
-    valid for every plan whose UAVs each finish within ``cap_s``."""
+    valid for every plan whose UAVs each finish within ``cap_s``; to ``cuts``, by
+    default ``model.route_time_cuts``."""
     resource_cut(model, c, nodes, model.leg_s, lambda u: reach_s(data, c, u),
-                 lambda w: home_s(data, c, w), cap_s, model.route_time_cuts)
+                 lambda w: home_s(data, c, w), cap_s,
+                 model.route_time_cuts if cuts is None else cuts)
 
 
 @dataclass(frozen=True)
@@ -90,16 +92,17 @@ class RouteTimeSeparator:
         home = np.array([home_s(self.data, c, v) for v in range(size + 1)])
         return _ClassLegs(arcs, rows, cols, time, reach, home)
 
-    def separate(self, cap_s: float) -> int:
-        """Add the cuts (capacity ``cap_s``) of the sets the loaded LP solution breaks
-        most; returns how many were added."""
+    def separate(self, cap_s: float, cuts: pyo.ConstraintList | None = None) -> int:
+        """Add the cuts (capacity ``cap_s``, to ``cuts``, by default
+        ``model.route_time_cuts``) of the sets the loaded LP solution breaks most;
+        returns how many were added."""
         added = 0
         for c, legs in enumerate(self._legs):
             flown = np.zeros_like(legs.time_s)
             flown[legs.rows, legs.cols] = [self.model.x[arc].value or 0.0
                                            for arc in legs.arcs]
             for nodes in _violated_sets(_CutTerms(legs, flown, cap_s), flown):
-                route_time_cut(self.model, self.data, c, nodes, cap_s)
+                route_time_cut(self.model, self.data, c, nodes, cap_s, cuts)
                 added += 1
         return added
 

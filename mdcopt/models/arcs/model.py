@@ -26,7 +26,9 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   most one battery per entry (:func:`energy_cut`); added for the task set of each
   route of a solution that needs more than the battery.
 * ``route_time_cuts`` (makespan): the same cut with times against the best plan's
-  makespan, separated on LP solutions (:mod:`mdcopt.models.arcs.makespan_cuts`).
+  makespan, separated on LP solutions (:mod:`mdcopt.models.arcs.makespan_cuts`);
+  ``route_time_probe_cuts``: the same against a lower cap, for one probe of
+  :mod:`mdcopt.models.arcs.cap_probes` (emptied after it).
 
 Where deadlines bind, :func:`add_time_flows` adds them as time flows (the block
 ``deadline_15d_flows``), so that no integer solution is late.
@@ -236,6 +238,9 @@ def build_arc_model(instance: Instance, objective: Objective = "avg", shorten: b
     model.route_time_cuts = pyo.ConstraintList(
         doc="makespan: a UAV's legs touching a task set within the best plan's makespan, "
             "s (valid for every plan at least as good)")
+    model.route_time_probe_cuts = pyo.ConstraintList(
+        doc="makespan: route-time cuts of one cap probe, s (valid for the plans within "
+            "the probe's cap; removed after the probe)")
     if objective == "makespan":
         model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
         model.makespan_def = pyo.Constraint(model.C, rule=makespan_rule,
