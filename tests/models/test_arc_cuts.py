@@ -465,10 +465,17 @@ def test_cap_probe_bounds_every_plan(seed, ratio):
     assert ctx.offer(plan, "brute force")
     loop = driver_module.ArcLoop(ctx)
     cap_s = ratio * optimum
-    value = loop.probe_lp(cap_s, ctx.budget)
-    assert value is not None
-    assert min(value, cap_s) <= optimum * (1 + 1e-9)
-    assert len(loop.model.route_time_probe_cuts) == 0  # removed after the probe
+    rows = len(loop.model.subtour_cuts)
+    with loop.probing():
+        value = loop.probe_lp(cap_s, ctx.budget)
+        assert value is not None
+        assert min(value, cap_s) <= optimum * (1 + 1e-9)
+        assert len(loop.model.route_time_probe_cuts) == 0
+    # Every row the probe added is gone: the root LP after it bounds the optimum again
+    # (a cut at a cap below the optimum would not), and the model is as it was.
+    assert len(loop.model.subtour_cuts) == rows
+    after = loop.lp_with_cuts(1, ctx.instance.m)
+    assert after is not None and after <= optimum * (1 + 1e-9)
 
 
 def test_cap_probes_run_and_stay_below_the_optimum():

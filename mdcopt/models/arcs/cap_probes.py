@@ -10,14 +10,16 @@ LP keeps (``paper/exact.md``, section 4).
 
 The probes bisect: a probe with v > T proves T, and the next one goes higher; one with
 v <= T proves v, and the next one goes between v and T. A probe's own cuts cut off
-plans between T and the best plan, so they are removed after it.
+plans between T and the best plan, so they are removed after it; the probes run in a
+HiGHS of their own and leave the loop's model as they found it
+(:meth:`mdcopt.models.arcs.driver.ArcLoop.probing`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from mdcopt.models.budget import TimeUp
+from mdcopt.models.budget import TimeBudget, TimeUp
 
 if TYPE_CHECKING:
     from mdcopt.models.arcs.driver import ArcLoop
@@ -40,6 +42,14 @@ def probe_caps(loop: ArcLoop) -> int:
     if loop.route_time is None or ctx.routes is None:
         return 0
     budget = ctx.budget.share(PROBE_TIME_SHARE * ctx.budget.left_s())
+    with loop.probing():
+        return _bisect(loop, budget)
+
+
+def _bisect(loop: ArcLoop, budget: TimeBudget) -> int:
+    """The probes' bisection between the loop's bound and the best plan (see the
+    module); returns how many probes ran."""
+    ctx = loop.ctx
     low, high = loop.bound_s(), ctx.value_s
     probes = 0
     while probes < MAX_PROBES and high - low > PROBE_RTOL * high and not ctx.gap_closed:

@@ -32,6 +32,8 @@ fails three times is given up, and then nothing is claimed for it.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -126,6 +128,7 @@ class ArcLoop:
                            if ctx.objective == "makespan" and not ctx.shortened else None)
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
+        self.probe_opt: Any = None  # the probes' own HiGHS (see probe_lp)
 
     @property
     def time_flows(self) -> bool:
@@ -206,13 +209,30 @@ class ArcLoop:
         cap_s = self.ctx.value_s + OPTIMALITY_RTOL * max(1.0, self.ctx.value_s)
         return self.route_time.separate(cap_s)
 
+    @contextmanager
+    def probing(self) -> Iterator[None]:
+        """The scope of the cap probes (:mod:`mdcopt.models.arcs.cap_probes`): they
+        solve in a HiGHS of their own, and the connectivity cuts they add are removed
+        after them, so that the loop's solver sees the model as it was (with those cuts
+        kept, the integer solve after them was measured slower: the uniform cell's
+        makespan, seed 0, not proven in 600 s against 237 s without probes)."""
+        last = max(self.model.subtour_cuts, default=0)
+        self.probe_opt = exact_highs()
+        try:
+            yield
+        finally:
+            self.probe_opt = None
+            for key in [k for k in self.model.subtour_cuts if k > last]:
+                del self.model.subtour_cuts[key]
+
     def probe_lp(self, cap_s: float, budget: TimeBudget) -> float | None:
-        """The root LP with the route-time cuts at ``cap_s`` (a cap probe,
-        :mod:`mdcopt.models.arcs.cap_probes`), within ``budget``: its value (inf:
-        infeasible; None: stopped early). Its cuts are removed after it."""
+        """Within :meth:`probing`: the root LP with the route-time cuts at ``cap_s``,
+        within ``budget``; its value (inf: infeasible; None: stopped early). Its
+        route-time cuts are removed after it (they cut off plans above ``cap_s``)."""
+        assert self.probe_opt is not None, "probe_lp runs within probing()"
         self.probe_cap_s = cap_s
         try:
-            return self.lp_with_cuts(1, self.ctx.instance.m, budget=budget)
+            return self.lp_with_cuts(1, self.ctx.instance.m, budget=budget, opt=self.probe_opt)
         finally:
             self.probe_cap_s = None
             self.model.route_time_probe_cuts.clear()
