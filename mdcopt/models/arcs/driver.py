@@ -213,9 +213,11 @@ class ArcLoop:
     def probing(self) -> Iterator[None]:
         """The scope of the cap probes (:mod:`mdcopt.models.arcs.cap_probes`): they
         solve in a HiGHS of their own, and the connectivity cuts they add are removed
-        after them, so that the loop's solver sees the model as it was (with those cuts
-        kept, the integer solve after them was measured slower: the uniform cell's
-        makespan, seed 0, not proven in 600 s against 237 s without probes)."""
+        after them, so that the loop's solver sees the model as it was: the integer
+        solve after the probes is the one without them, started later. (With those
+        cuts kept it was another search, whose outcome changed both ways: makespan,
+        seed 0, 600 s, the uniform cell not proven against 237 s without probes, the
+        clustered one proven in 500 s against 2.93 %.)"""
         last = max(self.model.subtour_cuts, default=0)
         self.probe_opt = exact_highs()
         try:
