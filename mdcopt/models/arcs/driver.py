@@ -128,7 +128,7 @@ class ArcLoop:
                            if ctx.objective == "makespan" and not ctx.shortened else None)
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
-        self.probe_opt: Any = None  # the probes' own HiGHS (see probe_lp)
+        self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
 
     @property
     def time_flows(self) -> bool:
