@@ -479,10 +479,9 @@ def test_cap_probe_bounds_every_plan(seed, ratio):
 
 
 def test_cap_probes_run_and_stay_below_the_optimum():
-    # From a plan above the optimum (OR-Tools' for the mean completion time), the probes
-    # bisect over a range that holds the optimum: they raise the root bound, never past it.
-    from mdcopt.models.routing import ortools_routes
-
+    # From a plan above the optimum (the exhaustive search's for the mean completion
+    # time), the probes bisect over a range that holds the optimum: they raise the root
+    # bound, never past it.
     above = raised = 0
     for seed in range(8):
         truth = _makespan_truth(seed)
@@ -490,7 +489,8 @@ def test_cap_probes_run_and_stay_below_the_optimum():
             continue
         instance = shared_depot(seed)
         ctx = SolveContext.create(instance, "makespan", 30.0)
-        if not ctx.offer(ortools_routes(instance, "avg", 0.2), "OR-Tools, avg"):
+        avg = brute_force(instance, "avg")
+        if avg is None or not ctx.offer(avg[1], "the optimum of avg"):
             continue
         loop = driver_module.ArcLoop(ctx)
         root = loop.lp_with_cuts(1, instance.m)

@@ -262,8 +262,7 @@ class ArcLoop:
         self.raise_root(value, "arc root LP")
         if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
             self._try_time_flows(value, self.ctx.budget.elapsed_s() - started)
-        if not self.ctx.gap_closed:
-            self.probes = probe_caps(self)
+        self.probes = probe_caps(self)
 
     def raise_root(self, value: float, source: str) -> None:
         """Take ``value``, proven for every number of routes, as the root bound."""
