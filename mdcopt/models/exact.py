@@ -20,6 +20,7 @@ bound, and the status is ``optimal`` only where the evaluator agrees with it to 
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from typing import TextIO
 
@@ -133,6 +134,7 @@ def solve_models(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     portfolio = _portfolio(ctx, model)
     if portfolio != ["tsp"]:
         _incumbent(ctx)
+        _cap_covers(ctx)
     outcome, used = Outcome(), []
     for name in portfolio:
         if ctx.budget.expired or ctx.gap_closed:
@@ -196,6 +198,15 @@ def _incumbent(ctx: SolveContext) -> None:
         ctx.offer(routes, f"OR-Tools from {name}")
     if not ctx.shortened and ctx.routes is not None:  # a relaxed value is not a plan's
         ctx.stats["incumbent_s"] = ctx.value_s
+
+
+def _cap_covers(ctx: SolveContext) -> None:
+    """Makespan: a bound from the route LP at caps below the best plan
+    (:mod:`mdcopt.models.routes.cap_cover`)."""
+    from mdcopt.models.routes.cap_cover import route_cap_probes
+
+    with contextlib.suppress(TimeUp):
+        route_cap_probes(ctx)
 
 
 def _run_routes(ctx: SolveContext) -> Outcome:

@@ -50,7 +50,7 @@ def _bisect(loop: ArcLoop, budget: TimeBudget) -> int:
     """The probes' bisection between the loop's bound and the best plan (see the
     module); returns how many probes ran."""
     ctx = loop.ctx
-    low, high = loop.bound_s(), ctx.value_s
+    low, high = max(loop.bound_s(), ctx.bound_s), ctx.value_s
     probes = 0
     while probes < MAX_PROBES and high - low > PROBE_RTOL * high and not ctx.gap_closed:
         cap_s = (low + high) / 2

@@ -1,0 +1,192 @@
+"""Cap covers: a makespan bound from the route LP at a cap, proven by a certificate.
+
+A plan has makespan at most T exactly when its routes, each within T, at most ``|c|``
+of each UAV class c, serve every task once. Take any duals pi (tasks) and mu_c <= 0
+(classes), and let rho_c be the least reduced cost ``-sum of pi over a route - mu_c``
+over a relaxation of class c's routes within T (:mod:`mdcopt.models.routes.cap_walks`).
+For a plan within T, with n_c routes of class c::
+
+    sum_j pi_j = sum over its routes of (-rho_r - mu_c)
+              <= -sum_c n_c (min(0, rho_c) + mu_c) <= -sum_c |c| (min(0, rho_c) + mu_c)
+
+So ``sum_j pi_j + sum_c |c| (mu_c + min(0, rho_c)) > 0`` proves that no plan is within
+T: every plan's makespan is above T. The duals need not be optimal for anything; they
+come from the covering LP (phase 1: the fewest tasks left out, routes free), grown by
+column generation until the certificate holds or the LP covers every task.
+
+:func:`route_cap_probes` bisects T between the best bound and the best plan, on a
+coarse grid first and then on a finer one (``paper/exact.md``, section 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import highspy
+import numpy as np
+
+from mdcopt.models.budget import TimeBudget, TimeUp
+from mdcopt.models.classes import ClassData, class_data, uav_classes
+from mdcopt.models.context import SolveContext
+from mdcopt.models.highs import run_time_limit_s
+from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.master import quiet_highs
+from mdcopt.models.routes.ng import NgRelaxation
+
+GRID_STAGES = ((1500, 5), (6000, 6))
+"""(grid steps over the best plan's makespan, ng neighbourhood size) of each bisection:
+a coarse, quick one, then a finer, stronger one from where it stopped."""
+
+MAX_GRID_CELLS = 40_000_000
+"""States of one class's DP at most (8 bytes each); a coarser grid above that."""
+
+PROBE_TIME_SHARE = 0.3
+"""Share of the time left that the probes may take together."""
+
+MAX_PROBES = 8
+"""Probes of one bisection, at most."""
+
+PROBE_RTOL = 2e-4
+"""A bisection stops when the bound and the cap still to try are this close (relative
+to the best plan)."""
+
+CERTIFICATE_TOL = 1e-6
+"""The certificate must exceed this (in tasks) to count: far above the float noise of
+the DP's sums of duals."""
+
+WALKS_PER_ROUND = 30
+"""New columns per class and round of column generation."""
+
+MAX_ROUNDS = 300
+"""Rounds of column generation of one probe, at most."""
+
+
+@dataclass(frozen=True)
+class CapCover:
+    """The covering LP of one instance's classes on one grid (see the module)."""
+
+    sizes: list[int]  # UAVs per class
+    datas: list[ClassData]
+    ngs: list[NgRelaxation | None]  # None for a class that serves no task
+    step_s: float
+
+    def proves(self, cap_s: float, n: int, budget: TimeBudget) -> bool:
+        """Whether the certificate proves that no plan is within ``cap_s`` (False
+        when the LP covers every task, or column generation did not settle: nothing
+        is proven)."""
+        lp = _CoverLP(n, self.sizes, budget)
+        walks: list[tuple[int, CapWalks]] = []
+        for c, (data, ng) in enumerate(zip(self.datas, self.ngs, strict=True)):
+            if ng is None:
+                continue
+            w = CapWalks(data, ng, cap_s, self.step_s)
+            walks.append((c, w))
+            for b in np.flatnonzero(data.out_ok & (w.first <= w.latest)).tolist():
+                lp.add(c, data.tasks[[b]])
+        for _ in range(MAX_ROUNDS):
+            value, pi, mu = lp.solve()
+            mu = np.minimum(mu, 0.0)  # the argument needs mu <= 0
+            certificate = float(pi.sum() + np.dot(self.sizes, mu))
+            added = 0
+            for c, w in walks:
+                data = self.datas[c]
+                reduced = w.least(pi[data.tasks], float(mu[c]), budget)
+                certificate += self.sizes[c] * min(0.0, float(reduced.min()))
+                for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9):
+                    added += lp.add(c, data.tasks[walk])
+            if certificate > CERTIFICATE_TOL:
+                return True
+            if not added or value <= CERTIFICATE_TOL:
+                return False
+        return False
+
+
+class _CoverLP:
+    """min sum of tasks left out; every task covered once; at most |c| routes of class
+    c (highspy, re-solved after each batch of columns)."""
+
+    def __init__(self, n: int, sizes: list[int], budget: TimeBudget):
+        self.n, self.budget = n, budget
+        self.h = quiet_highs(budget)
+        inf = highspy.kHighsInf
+        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf)])
+        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float)])
+        self.h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
+                       np.array([], dtype=np.int32), np.array([]))
+        rows = np.arange(n, dtype=np.int32)
+        self.h.addCols(n, np.ones(n), np.zeros(n), np.full(n, inf), n, rows, rows, np.ones(n))
+        self.known: set[tuple[int, tuple[int, ...]]] = set()
+
+    def add(self, c: int, tasks: np.ndarray) -> bool:
+        """A route of class c over instance tasks ``tasks`` (repeats counted)."""
+        key = (c, tuple(int(j) for j in tasks))
+        if key in self.known:
+            return False
+        self.known.add(key)
+        rows, counts = np.unique(np.asarray(tasks, dtype=np.int64), return_counts=True)
+        index = np.append(rows, self.n + c).astype(np.int32)
+        self.h.addCol(0.0, 0.0, highspy.kHighsInf, index.size, index,
+                      np.append(counts, 1).astype(float))
+        return True
+
+    def solve(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(tasks left out, task duals, class duals)."""
+        self.h.setOptionValue("time_limit", run_time_limit_s(self.h, self.budget.call_limit_s(),
+                                                            mip=False))
+        self.h.run()
+        self.budget.check()
+        if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            raise TimeUp(f"cap cover LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
+        y = np.asarray(self.h.getSolution().row_dual)
+        return float(self.h.getInfo().objective_function_value), y[:self.n], y[self.n:]
+
+
+def route_cap_probes(ctx: SolveContext) -> int:
+    """Raise the makespan bound by cap covers (see the module), within
+    :data:`PROBE_TIME_SHARE` of the time left; returns how many probes ran."""
+    if ctx.objective != "makespan" or ctx.routes is None or ctx.allow_drop \
+            or ctx.gap_closed:
+        return 0
+    classes = uav_classes(ctx.instance)
+    datas = [class_data(ctx.instance, c, ctx.shortened) for c in classes]
+    least = min(least_leg_s(d) for d in datas)
+    if not least > 0.0:
+        ctx.note("cap covers: a leg of no time, no grid")
+        return 0
+    budget = ctx.budget.share(PROBE_TIME_SHARE * ctx.budget.left_s())
+    probes = 0
+    try:
+        for steps, ng_size in GRID_STAGES:
+            cover = _cover(ctx, classes, datas, steps, ng_size, least)
+            probes += _bisect(ctx, cover, budget)
+    except TimeUp:
+        if ctx.budget.expired:
+            raise
+    ctx.stats["route_cap_probes"] = probes
+    return probes
+
+
+def _cover(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData], steps: int,
+           ng_size: int, least_s: float) -> CapCover:
+    """The cover of one grid stage: ``steps`` steps over the best plan's makespan (fewer
+    where a class's DP would hold more than :data:`MAX_GRID_CELLS` states, never a step
+    longer than the shortest leg)."""
+    cells = max(d.size * (1 << min(ng_size, d.size)) for d in datas)
+    step_s = min(least_s, ctx.value_s * max(1.0 / steps, cells / MAX_GRID_CELLS))
+    ngs = [NgRelaxation(d, ng_size) if d.size else None for d in datas]
+    return CapCover([len(c) for c in classes], datas, ngs, step_s)
+
+
+def _bisect(ctx: SolveContext, cover: CapCover, budget: TimeBudget) -> int:
+    """Bisect the cap between the best bound and the best plan; returns the probes."""
+    low, high = max(ctx.bound_s, 0.0), ctx.value_s
+    probes = 0
+    while probes < MAX_PROBES and high - low > PROBE_RTOL * high and not ctx.gap_closed:
+        cap_s = (low + high) / 2
+        probes += 1
+        if cover.proves(cap_s, ctx.instance.n, budget):
+            ctx.raise_bound(cap_s, "route cap cover")
+            low = cap_s
+        else:
+            high = cap_s
+    return probes
