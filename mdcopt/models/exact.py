@@ -8,7 +8,9 @@ bound any of them reached (``paper/exact.md`` has the method):
    straight there, a battery too small for every covering UAV's round trip);
 2. a single UAV without deadlines or link limits: the TSP cutting-plane loop
    (:mod:`mdcopt.models.tsp`);
-3. otherwise OR-Tools' plan for a small share of the time, then the *portfolio*: the
+3. otherwise OR-Tools' plan for a small share of the time; for ``makespan``, cap covers
+   (:mod:`mdcopt.models.routes.cap_cover`: the route LP at caps below that plan,
+   proven by a dual certificate); then the *portfolio*: the
    route model (:mod:`mdcopt.models.routes`) where every UAV class can serve at most
    20 tasks, else the arc model (:mod:`mdcopt.models.arcs`); if the first ends without
    a proof and time is left, the other; then the compact model with what is left, so

@@ -84,7 +84,7 @@ def test_certificate_never_proves_a_cap_a_plan_meets(kind, seed, over, grid):
         return
     cover = _cover_of(_instance(kind, seed), grid)
     ctx = SolveContext.create(_instance(kind, seed), "makespan", 30.0)
-    assert not cover.proves(truth[0] * (1 + over), ctx.instance.n, ctx.budget)
+    assert not cover.probe(truth[0] * (1 + over), ctx.instance.n, ctx.budget).proven
 
 
 def _cover_of(instance: Instance, grid: float, ng_size: int = 6) -> CapCover:
@@ -92,7 +92,7 @@ def _cover_of(instance: Instance, grid: float, ng_size: int = 6) -> CapCover:
     datas = [class_data(instance, c) for c in classes]
     step_s = grid * min(least_leg_s(d) for d in datas)
     ngs = [NgRelaxation(d, ng_size) if d.size else None for d in datas]
-    return CapCover([len(c) for c in classes], datas, ngs, step_s)
+    return CapCover(classes, datas, ngs, step_s)
 
 
 def test_certificates_prove_caps_below_the_optimum():
@@ -105,7 +105,7 @@ def test_certificates_prove_caps_below_the_optimum():
         instance = _instance(kind, seed)
         ctx = SolveContext.create(instance, "makespan", 30.0)
         tried += 1
-        proven += _cover_of(instance, 0.1).proves(0.97 * truth[0], instance.n, ctx.budget)
+        proven += _cover_of(instance, 0.1).probe(0.97 * truth[0], instance.n, ctx.budget).proven
     assert tried >= 10 and proven >= tried // 2
 
 
@@ -139,3 +139,32 @@ def test_grid_step_longer_than_a_leg_is_refused():
     data = class_data(shared_depot(0), [0])
     with pytest.raises(ValueError, match="grid step"):
         CapWalks(data, NgRelaxation(data, 3), 100.0, 2 * least_leg_s(data))
+
+
+def test_integer_cover_finds_better_plans_the_evaluator_accepts():
+    # At the incumbent's own makespan the LP covers every task; among its walks the
+    # integer cover finds plans, and every one it returns is a plan the evaluator
+    # scores below the incumbent.
+    from mdcopt.evaluator import evaluate
+    from mdcopt.plan import Plan
+
+    found = 0
+    for seed in range(8):
+        instance = shared_depot(seed)
+        truth, avg = _makespan_truth("shared", seed), brute_force(instance, "avg")
+        if truth is None or avg is None:
+            continue
+        ctx = SolveContext.create(instance, "makespan", 30.0)
+        assert ctx.offer(avg[1], "the optimum of avg")
+        cover = _cover_of(instance, 0.2)
+        probe = cover.probe(ctx.value_s, instance.n, ctx.budget)
+        assert not probe.proven
+        plan = cover.plan_from(probe.walks, ctx.value_s, instance.n, instance.m,
+                               ctx.solver, ctx.budget)
+        if plan is None:
+            continue
+        scored = evaluate(instance, Plan.from_indices(instance, plan), objective="makespan")
+        assert scored.feasible and scored.objective_s < ctx.value_s
+        assert scored.objective_s >= truth[0] * (1 - 1e-9)
+        found += 1
+    assert found >= 2

@@ -26,11 +26,12 @@ import highspy
 import numpy as np
 
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import ClassData, class_data, uav_classes
+from mdcopt.models.classes import ClassData, class_data, route_usable, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import run_time_limit_s
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
-from mdcopt.models.routes.master import quiet_highs
+from mdcopt.models.routes.labeling import route_of
+from mdcopt.models.routes.master import Slot, quiet_highs, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 
 GRID_STAGES = ((1500, 5), (6000, 6))
@@ -60,22 +61,35 @@ WALKS_PER_ROUND = 30
 MAX_ROUNDS = 300
 """Rounds of column generation of one probe, at most."""
 
+PLAN_TIME_S = 10.0
+"""Time of one integer cover over a probe's walks, at most, s."""
+
+
+@dataclass(frozen=True)
+class CoverProbe:
+    """One probe's end: whether the cap is proven, and the walks its LP was given
+    (class, local task indices), from which a plan within the best one may be built."""
+
+    proven: bool
+    walks: list[tuple[int, list[int]]]
+
 
 @dataclass(frozen=True)
 class CapCover:
     """The covering LP of one instance's classes on one grid (see the module)."""
 
-    sizes: list[int]  # UAVs per class
+    classes: list[list[int]]  # the UAVs of each class
     datas: list[ClassData]
     ngs: list[NgRelaxation | None]  # None for a class that serves no task
     step_s: float
 
-    def proves(self, cap_s: float, n: int, budget: TimeBudget) -> bool:
-        """Whether the certificate proves that no plan is within ``cap_s`` (False
-        when the LP covers every task, or column generation did not settle: nothing
-        is proven)."""
-        lp = _CoverLP(n, self.sizes, budget)
+    def probe(self, cap_s: float, n: int, budget: TimeBudget) -> CoverProbe:
+        """Whether the certificate proves that no plan is within ``cap_s`` (not proven
+        when the LP covers every task, or column generation did not settle)."""
+        sizes = [len(c) for c in self.classes]
+        lp = _CoverLP(n, sizes, budget)
         walks: list[tuple[int, CapWalks]] = []
+        given: list[tuple[int, list[int]]] = []
         for c, (data, ng) in enumerate(zip(self.datas, self.ngs, strict=True)):
             if ng is None:
                 continue
@@ -83,22 +97,46 @@ class CapCover:
             walks.append((c, w))
             for b in np.flatnonzero(data.out_ok & (w.first <= w.latest)).tolist():
                 lp.add(c, data.tasks[[b]])
+                given.append((c, [b]))
         for _ in range(MAX_ROUNDS):
             value, pi, mu = lp.solve()
             mu = np.minimum(mu, 0.0)  # the argument needs mu <= 0
-            certificate = float(pi.sum() + np.dot(self.sizes, mu))
+            certificate = float(pi.sum() + np.dot(sizes, mu))
             added = 0
             for c, w in walks:
                 data = self.datas[c]
                 reduced = w.least(pi[data.tasks], float(mu[c]), budget)
-                certificate += self.sizes[c] * min(0.0, float(reduced.min()))
+                certificate += sizes[c] * min(0.0, float(reduced.min()))
                 for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9):
-                    added += lp.add(c, data.tasks[walk])
+                    if lp.add(c, data.tasks[walk]):
+                        added += 1
+                        given.append((c, walk))
             if certificate > CERTIFICATE_TOL:
-                return True
+                return CoverProbe(True, given)
             if not added or value <= CERTIFICATE_TOL:
-                return False
-        return False
+                break
+        return CoverProbe(False, given)
+
+    def plan_from(self, walks: list[tuple[int, list[int]]], below_s: float, n: int,
+                  m: int, solver: str, budget: TimeBudget) -> list[list[int]] | None:
+        """A plan (task indices per UAV) of the elementary walks within their limits
+        and shorter than ``below_s`` that serve every task, if the integer cover over
+        them finds one within ``budget``."""
+        routes = [(c, route_of(self.datas[c], c, walk)) for c, walk in walks
+                  if route_usable(self.datas[c], walk)]
+        columns = [(c, r) for c, r in routes if r.cost_s < below_s]
+        if not columns:
+            return None
+        slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(self.classes)]
+        solution = solve_master(n, m, slots, columns, "avg", None, None, solver, budget)
+        if solution.chosen is None:
+            return None
+        plan: list[list[int]] = [[] for _ in range(m)]
+        free = [list(uavs) for uavs in self.classes]
+        for r in solution.chosen:
+            c, route = columns[r]
+            plan[free[c].pop(0)] = list(route.tasks)
+        return plan
 
 
 class _CoverLP:
@@ -174,19 +212,30 @@ def _cover(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData], 
     cells = max(d.size * (1 << min(ng_size, d.size)) for d in datas)
     step_s = min(least_s, ctx.value_s * max(1.0 / steps, cells / MAX_GRID_CELLS))
     ngs = [NgRelaxation(d, ng_size) if d.size else None for d in datas]
-    return CapCover([len(c) for c in classes], datas, ngs, step_s)
+    return CapCover(classes, datas, ngs, step_s)
 
 
 def _bisect(ctx: SolveContext, cover: CapCover, budget: TimeBudget) -> int:
-    """Bisect the cap between the best bound and the best plan; returns the probes."""
+    """Bisect the cap between the best bound and the best plan; returns the probes. A
+    cap the LP covers may hold a better plan among the walks of the probes so far: the
+    integer cover over them looks for one."""
+    n, m = ctx.instance.n, ctx.instance.m
     low, high = max(ctx.bound_s, 0.0), ctx.value_s
     probes = 0
+    pool: dict[tuple[int, tuple[int, ...]], list[int]] = {}  # every probe's walks
     while probes < MAX_PROBES and high - low > PROBE_RTOL * high and not ctx.gap_closed:
         cap_s = (low + high) / 2
         probes += 1
-        if cover.proves(cap_s, ctx.instance.n, budget):
+        probe = cover.probe(cap_s, n, budget)
+        if probe.proven:
             ctx.raise_bound(cap_s, "route cap cover")
             low = cap_s
-        else:
-            high = cap_s
+            continue
+        high = cap_s
+        pool.update(((c, tuple(w)), w) for c, w in probe.walks)
+        plan = cover.plan_from([(c, w) for (c, _), w in pool.items()], ctx.value_s, n, m,
+                               ctx.solver,
+                               budget.share(min(PLAN_TIME_S, budget.left_s())))
+        if ctx.offer(plan, "route cap cover, integer cover"):
+            high = min(high, ctx.value_s)
     return probes
