@@ -61,7 +61,10 @@ def incumbent_budget_s(n: int, time_limit_s: float, objective: Objective = "avg"
     cuts (:mod:`mdcopt.models.arcs.makespan_cuts`). Measured (n = 50, seed 0, the
     even halves of :func:`ortools_searches`, better plan of the two): 3 UAVs from the
     centre 189.59 in 10 s, 184.08 in 30 s, 183.71 in 60 s; edge take-off 169.63,
-    168.68, 168.13."""
+    168.68, 168.13. End to end (the nine n = 50 cells, seed 0, 600 s, before the cap
+    covers), the mean's 10 s share against this one left the 2-UAV cell at 1.73 %
+    against 1.52 %, clustered at 4.08 % against 2.93 %, 3 UAVs at 7.72 % against
+    5.08 %, hover 10-30 at 2.88 % against 2.04 %, and proved three cells either way."""
     factor, most_s = (6.0, 60.0) if objective == "makespan" else (1.0, 10.0)
     return min(most_s, 0.5 + factor * 0.004 * n * n, max(0.5, 0.1 * time_limit_s))
 

@@ -168,3 +168,16 @@ def test_integer_cover_finds_better_plans_the_evaluator_accepts():
         assert scored.objective_s >= truth[0] * (1 - 1e-9)
         found += 1
     assert found >= 2
+
+
+def test_a_leg_of_no_time_gets_no_grid_and_no_claim():
+    # Two tasks at one point with no transmission: a move of no time, which the grid
+    # cannot step; the probes do not run rather than run on a wrong grid.
+    from ..conftest import make_instance
+
+    instance = make_instance([(0.0, 0.0)], [(300.0, 0.0, 0.0), (300.0, 0.0, 0.0),
+                                            (0.0, 400.0, 2.0)])
+    ctx = SolveContext.create(instance, "makespan", 30.0)
+    assert ctx.offer([[0, 1, 2]], "by hand")
+    assert route_cap_probes(ctx) == 0
+    assert any("grid" in note for note in ctx.notes)

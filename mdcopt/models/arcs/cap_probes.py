@@ -9,7 +9,9 @@ and v is at least the root LP's value at the best plan's makespan, whose cuts th
 LP keeps (``paper/exact.md``, section 4).
 
 The probes bisect: a probe with v > T proves T, and the next one goes higher; one with
-v <= T proves v, and the next one goes between v and T. A probe's own cuts cut off
+v <= T proves v, and the next one goes between v and T. A probe that proves nothing
+above the best bound (the cap covers' of :mod:`mdcopt.models.routes.cap_cover`, say)
+ends them. A probe's own cuts cut off
 plans between T and the best plan, so they are removed after it; the probes run in a
 HiGHS of their own and leave the loop's model as they found it
 (:meth:`mdcopt.models.arcs.driver.ArcLoop.probing`).
@@ -64,6 +66,8 @@ def _bisect(loop: ArcLoop, budget: TimeBudget) -> int:
         if value is None:
             break
         proven = min(value, cap_s)
+        if proven <= ctx.bound_s:  # e.g. below the cap covers' bound: this LP is weaker
+            break
         loop.raise_root(proven, "arc cap probe")
         low = max(low, proven)
         if value <= cap_s:

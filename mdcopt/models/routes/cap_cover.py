@@ -15,7 +15,9 @@ come from the covering LP (phase 1: the fewest tasks left out, routes free), gro
 column generation until the certificate holds or the LP covers every task.
 
 :func:`route_cap_probes` bisects T between the best bound and the best plan, on a
-coarse grid first and then on a finer one (``paper/exact.md``, section 4).
+coarse grid first and then on a finer one (``paper/exact.md``, section 4). Where the
+LP covers a cap, the integer cover over the elementary walks the probes generated looks
+for a plan better than the best one (the evaluator scores what it finds).
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ GRID_STAGES = ((1500, 5), (6000, 6))
 a coarse, quick one, then a finer, stronger one from where it stopped."""
 
 MAX_GRID_CELLS = 40_000_000
-"""States of one class's DP at most (8 bytes each); a coarser grid above that."""
+"""States of the classes' DPs of one probe together, at most (8 bytes each: 320 MB); a
+coarser grid above that."""
 
 PROBE_TIME_SHARE = 0.3
 """Share of the time left that the probes may take together."""
@@ -173,8 +176,11 @@ class _CoverLP:
                                                             mip=False))
         self.h.run()
         self.budget.check()
-        if self.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
-            raise TimeUp(f"cap cover LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
+        status = self.h.getModelStatus()
+        if status in (highspy.HighsModelStatus.kTimeLimit, highspy.HighsModelStatus.kInterrupt):
+            raise TimeUp("time limit")  # HiGHS's clock ran out a moment before ours
+        if status != highspy.HighsModelStatus.kOptimal:
+            raise RuntimeError(f"cap cover LP: {self.h.modelStatusToString(status)}")
         y = np.asarray(self.h.getSolution().row_dual)
         return float(self.h.getInfo().objective_function_value), y[:self.n], y[self.n:]
 
@@ -188,29 +194,34 @@ def route_cap_probes(ctx: SolveContext) -> int:
     classes = uav_classes(ctx.instance)
     datas = [class_data(ctx.instance, c, ctx.shortened) for c in classes]
     least = min(least_leg_s(d) for d in datas)
-    if not least > 0.0:
-        ctx.note("cap covers: a leg of no time, no grid")
-        return 0
     budget = ctx.budget.share(PROBE_TIME_SHARE * ctx.budget.left_s())
     probes = 0
     try:
         for steps, ng_size in GRID_STAGES:
             cover = _cover(ctx, classes, datas, steps, ng_size, least)
+            if cover is None:
+                ctx.note("cap covers: a leg too short for a grid within memory; none run")
+                break
             probes += _bisect(ctx, cover, budget)
     except TimeUp:
         if ctx.budget.expired:
             raise
+    except RuntimeError as exc:  # a status no step expects: the covers stop, claiming nothing
+        ctx.note(str(exc))
     ctx.stats["route_cap_probes"] = probes
     return probes
 
 
 def _cover(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData], steps: int,
-           ng_size: int, least_s: float) -> CapCover:
-    """The cover of one grid stage: ``steps`` steps over the best plan's makespan (fewer
-    where a class's DP would hold more than :data:`MAX_GRID_CELLS` states, never a step
-    longer than the shortest leg)."""
-    cells = max(d.size * (1 << min(ng_size, d.size)) for d in datas)
-    step_s = min(least_s, ctx.value_s * max(1.0 / steps, cells / MAX_GRID_CELLS))
+           ng_size: int, least_s: float) -> CapCover | None:
+    """The cover of one grid stage: ``steps`` steps over the best plan's makespan, fewer
+    where the classes' DPs would hold more than :data:`MAX_GRID_CELLS` states together,
+    and a step no longer than the shortest leg (None where that breaks the memory cap)."""
+    cells = sum(d.size * (1 << min(ng_size, d.size)) for d in datas)
+    fewest_s = ctx.value_s * cells / MAX_GRID_CELLS
+    if not least_s >= fewest_s:
+        return None
+    step_s = min(least_s, max(ctx.value_s / steps, fewest_s))
     ngs = [NgRelaxation(d, ng_size) if d.size else None for d in datas]
     return CapCover(classes, datas, ngs, step_s)
 
