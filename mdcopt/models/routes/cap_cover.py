@@ -36,9 +36,13 @@ from mdcopt.models.routes.labeling import route_of
 from mdcopt.models.routes.master import Slot, quiet_highs, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 
-GRID_STAGES = ((1500, 5), (6000, 6))
+GRID_STAGES = ((1500, 5), (6000, 8))
 """(grid steps over the best plan's makespan, ng neighbourhood size) of each bisection:
-a coarse, quick one, then a finer, stronger one from where it stopped."""
+a coarse, quick one, then a finer, stronger one from where it stopped. Measured (3 UAVs
+from the centre, n = 50, seed 0, one probe each): at cap 180.0, 6000 steps with
+neighbourhoods of 6 proved nothing (8.8 s), nor 12000 steps (14.6 s), 3000 steps with
+neighbourhoods of 8 proved it (13.5 s); at 180.4 only 6000 steps with 8 did (12.8 s,
+the step then set by the memory cap); 1000 steps with 10 proved neither."""
 
 MAX_GRID_CELLS = 40_000_000
 """States of the classes' DPs of one probe together, at most (8 bytes each: 320 MB); a
