@@ -36,13 +36,15 @@ from mdcopt.models.routes.labeling import route_of
 from mdcopt.models.routes.master import Slot, quiet_highs, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 
-GRID_STAGES = ((1500, 5), (6000, 8))
+GRID_STAGES = ((1500, 5), (6000, 6))
 """(grid steps over the best plan's makespan, ng neighbourhood size) of each bisection:
-a coarse, quick one, then a finer, stronger one from where it stopped. Measured (3 UAVs
-from the centre, n = 50, seed 0, one probe each): at cap 180.0, 6000 steps with
-neighbourhoods of 6 proved nothing (8.8 s), nor 12000 steps (14.6 s), 3000 steps with
-neighbourhoods of 8 proved it (13.5 s); at 180.4 only 6000 steps with 8 did (12.8 s,
-the step then set by the memory cap); 1000 steps with 10 proved neither."""
+a coarse, quick one, then a finer, stronger one from where it stopped. Neighbourhoods
+of 8 in the fine stage prove more on one probe (3 UAVs from the centre, cap 180.0:
+proven with 8 at 3000 steps in 13.5 s, not with 6 at 6000 or 12000 steps), but under
+the memory cap their grid is coarser, and end to end (seed 0, 600 s) they did better
+on two cells (3 UAVs 1.80 % against 2.24 %, clustered 1.96 % against 2.15 %) and worse
+on four (centre 0.20 % against 0.12 %, 2 UAVs 1.05 % against 0.87 %, edge 2.68 %
+against 2.24 %, hover 10-30 1.65 % against 1.33 %)."""
 
 MAX_GRID_CELLS = 40_000_000
 """States of the classes' DPs of one probe together, at most (8 bytes each: 320 MB); a
