@@ -30,10 +30,9 @@ import numpy as np
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import ClassData, class_data, route_usable, uav_classes
 from mdcopt.models.context import SolveContext
-from mdcopt.models.highs import run_time_limit_s
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.labeling import route_of
-from mdcopt.models.routes.master import Slot, quiet_highs, solve_master
+from mdcopt.models.routes.master import Slot, quiet_highs, run_lp, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 
 GRID_STAGES = ((1500, 5), (6000, 6))
@@ -178,15 +177,7 @@ class _CoverLP:
 
     def solve(self) -> tuple[float, np.ndarray, np.ndarray]:
         """(tasks left out, task duals, class duals)."""
-        self.h.setOptionValue("time_limit", run_time_limit_s(self.h, self.budget.call_limit_s(),
-                                                            mip=False))
-        self.h.run()
-        self.budget.check()
-        status = self.h.getModelStatus()
-        if status in (highspy.HighsModelStatus.kTimeLimit, highspy.HighsModelStatus.kInterrupt):
-            raise TimeUp("time limit")  # HiGHS's clock ran out a moment before ours
-        if status != highspy.HighsModelStatus.kOptimal:
-            raise RuntimeError(f"cap cover LP: {self.h.modelStatusToString(status)}")
+        run_lp(self.h, self.budget, "cap cover LP")
         y = np.asarray(self.h.getSolution().row_dual)
         return float(self.h.getInfo().objective_function_value), y[:self.n], y[self.n:]
 

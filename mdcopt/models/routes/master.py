@@ -110,15 +110,7 @@ class MasterLP:
         TimeUp
             If the budget ran out before or during the solve.
         """
-        self.h.setOptionValue("time_limit", run_time_limit_s(self.h, self.budget.call_limit_s(),
-                                                            mip=False))
-        self.h.run()
-        self.budget.check()
-        status = self.h.getModelStatus()
-        if status in (highspy.HighsModelStatus.kTimeLimit, highspy.HighsModelStatus.kInterrupt):
-            raise TimeUp("time limit")  # HiGHS's clock ran out a moment before ours
-        if status != highspy.HighsModelStatus.kOptimal:
-            raise RuntimeError(f"master LP: {self.h.modelStatusToString(self.h.getModelStatus())}")
+        run_lp(self.h, self.budget, "master LP")
         sol = self.h.getSolution()
         y = np.asarray(sol.row_dual)
         k = len(self.slots)
@@ -131,6 +123,26 @@ class MasterLP:
         """How much of the task rows the artificial columns still cover."""
         values = np.asarray(self.h.getSolution().col_value)
         return float(values[self._offset:self._first_route_col].sum())
+
+
+def run_lp(h: highspy.Highs, budget: TimeBudget, what: str) -> None:
+    """Solve the LP held by ``h`` within ``budget``.
+
+    Raises
+    ------
+    TimeUp
+        If the budget, or HiGHS's clock a moment before it, ran out.
+    RuntimeError
+        For any other status than optimal (``what`` names the LP).
+    """
+    h.setOptionValue("time_limit", run_time_limit_s(h, budget.call_limit_s(), mip=False))
+    h.run()
+    budget.check()
+    status = h.getModelStatus()
+    if status in (highspy.HighsModelStatus.kTimeLimit, highspy.HighsModelStatus.kInterrupt):
+        raise TimeUp("time limit")  # HiGHS's clock ran out a moment before ours
+    if status != highspy.HighsModelStatus.kOptimal:
+        raise RuntimeError(f"{what}: {h.modelStatusToString(status)}")
 
 
 def quiet_highs(budget: TimeBudget) -> highspy.Highs:
