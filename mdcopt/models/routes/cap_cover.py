@@ -103,7 +103,7 @@ class CapCover:
                 continue
             w = CapWalks(data, ng, cap_s, self.step_s)
             walks.append((c, w))
-            for b in np.flatnonzero(data.out_ok & (w.first <= w.latest)).tolist():
+            for b in np.flatnonzero(w.starts).tolist():
                 lp.add(c, data.tasks[[b]])
                 given.append((c, [b]))
         for _ in range(MAX_ROUNDS):

@@ -17,6 +17,8 @@ move it can, at no more cost.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -69,13 +71,18 @@ class CapWalks:
         self.steps = self._flat.reshape(self.last_step + 1, data.size, self.memories)
         self._start = self._arc = np.zeros(0)  # the last run's first-leg and leg costs
 
+    @property
+    def starts(self) -> NDArray[np.bool_]:
+        """The tasks a walk can start at: reached from the depot by their latest step."""
+        return self.data.out_ok & (self.first <= self.latest)
+
     def least(self, duals: NDArray[np.float64], mu: float,
               budget: TimeBudget | None = None) -> NDArray[np.float64]:
         """Run the DP at the duals (the class's tasks, local order) and the class row's
         dual ``mu``; returns, per (last task, memory), the least reduced cost
         ``-sum of duals visited - mu`` of a walk home within the cap (inf: none)."""
         d, k, g = self.data, self.data.size, self.memories
-        self._start = np.where(d.out_ok & (self.first <= self.latest), -duals, np.inf)
+        self._start = np.where(self.starts, -duals, np.inf)
         self._arc = np.where(d.leg_ok, -duals[None, :], np.inf)
         flat = self._flat
         flat.fill(np.inf)
@@ -137,16 +144,16 @@ class CapWalks:
             if before < 0 or mems.size == 0:
                 continue
             values = self.steps[before, a, mems]
-            hit = np.flatnonzero(np.abs(values + self._arc[a, b] - value)
-                                 <= 1e-9 * max(1.0, abs(value)))
+            hit = np.flatnonzero(_same(values + self._arc[a, b], value))
             if hit.size:
                 m = int(mems[hit[0]])
                 return before, a, m, float(self.steps[before, a, m])
         return None
 
 
-def _same(a: float, b: float) -> bool:
-    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+def _same(a: Any, b: float) -> Any:
+    """Whether ``a`` (a number or an array) equals ``b`` up to the sums' float noise."""
+    return np.abs(a - b) <= 1e-9 * max(1.0, abs(b))
 
 
 def _steps_down(seconds: NDArray[np.float64], step_s: float) -> NDArray[np.int64]:
