@@ -10,7 +10,9 @@ bound any of them reached (``paper/exact.md`` has the method):
    (:mod:`mdcopt.models.tsp`);
 3. otherwise OR-Tools' plan for a small share of the time; for ``makespan``, cap covers
    (:mod:`mdcopt.models.routes.cap_cover`: the route LP at caps below that plan,
-   proven by a dual certificate); then the *portfolio*: the
+   proven by a dual certificate); for ``avg`` where the deadlines bind, the timed
+   route bound (:mod:`mdcopt.models.routes.time_bound`: the route LP with the
+   deadlines in its pricing); then the *portfolio*: the
    route model (:mod:`mdcopt.models.routes`) where every UAV class can serve at most
    20 tasks, else the arc model (:mod:`mdcopt.models.arcs`); if the first ends without
    a proof and time is left, the other; then the compact model with what is left, so
@@ -136,7 +138,7 @@ def solve_models(ctx: SolveContext, model: str) -> tuple[Outcome, str]:
     portfolio = _portfolio(ctx, model)
     if portfolio != ["tsp"]:
         _incumbent(ctx)
-        _cap_covers(ctx)
+        _route_bounds(ctx)
     outcome, used = Outcome(), []
     for name in portfolio:
         if ctx.budget.expired or ctx.gap_closed:
@@ -202,13 +204,16 @@ def _incumbent(ctx: SolveContext) -> None:
         ctx.stats["incumbent_s"] = ctx.value_s
 
 
-def _cap_covers(ctx: SolveContext) -> None:
-    """Makespan: a bound from the route LP at caps below the best plan
-    (:mod:`mdcopt.models.routes.cap_cover`)."""
+def _route_bounds(ctx: SolveContext) -> None:
+    """Bounds from route LPs over grid walks: for ``makespan``, the cap covers
+    (:mod:`mdcopt.models.routes.cap_cover`); for ``avg`` where the deadlines bind, the
+    timed route bound (:mod:`mdcopt.models.routes.time_bound`)."""
     from mdcopt.models.routes.cap_cover import route_cap_probes
+    from mdcopt.models.routes.time_bound import route_time_bound
 
     with contextlib.suppress(TimeUp):
         route_cap_probes(ctx)
+        route_time_bound(ctx)
 
 
 def _run_routes(ctx: SolveContext) -> Outcome:

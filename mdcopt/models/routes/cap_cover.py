@@ -24,16 +24,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import highspy
 import numpy as np
 
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import ClassData, class_data, route_usable, uav_classes
+from mdcopt.models.classes import ClassData, class_data, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
-from mdcopt.models.routes.labeling import route_of
-from mdcopt.models.routes.master import Slot, quiet_highs, run_lp, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
 
 GRID_STAGES = ((1500, 5), (6000, 6))
 """(grid steps over the best plan's makespan, ng neighbourhood size) of each bisection:
@@ -95,7 +93,7 @@ class CapCover:
         """Whether the certificate proves that no plan is within ``cap_s`` (not proven
         when the LP covers every task, or column generation did not settle)."""
         sizes = [len(c) for c in self.classes]
-        lp = _CoverLP(n, sizes, budget)
+        lp = WalkLP(n, sizes, 1.0, budget)  # phase 1: the fewest tasks left out
         walks: list[tuple[int, CapWalks]] = []
         given: list[tuple[int, list[int]]] = []
         for c, (data, ng) in enumerate(zip(self.datas, self.ngs, strict=True)):
@@ -108,18 +106,17 @@ class CapCover:
                 given.append((c, [b]))
         for _ in range(MAX_ROUNDS):
             value, pi, mu = lp.solve()
-            mu = np.minimum(mu, 0.0)  # the argument needs mu <= 0
-            certificate = float(pi.sum() + np.dot(sizes, mu))
+            least = [np.inf] * len(sizes)
             added = 0
             for c, w in walks:
                 data = self.datas[c]
                 reduced = w.least(pi[data.tasks], float(mu[c]), budget)
-                certificate += sizes[c] * min(0.0, float(reduced.min()))
+                least[c] = float(reduced.min())
                 for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9):
                     if lp.add(c, data.tasks[walk]):
                         added += 1
                         given.append((c, walk))
-            if certificate > CERTIFICATE_TOL:
+            if dual_bound(pi, mu, sizes, least) > CERTIFICATE_TOL:
                 return CoverProbe(True, given)
             if not added or value <= CERTIFICATE_TOL:
                 break
@@ -127,59 +124,8 @@ class CapCover:
 
     def plan_from(self, walks: list[tuple[int, list[int]]], below_s: float, n: int,
                   m: int, solver: str, budget: TimeBudget) -> list[list[int]] | None:
-        """A plan (task indices per UAV) of the elementary walks within their limits
-        and shorter than ``below_s`` that serve every task, if the integer cover over
-        them finds one within ``budget``."""
-        routes = [(c, route_of(self.datas[c], c, walk)) for c, walk in walks
-                  if route_usable(self.datas[c], walk)]
-        columns = [(c, r) for c, r in routes if r.cost_s < below_s]
-        if not columns:
-            return None
-        slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(self.classes)]
-        solution = solve_master(n, m, slots, columns, "avg", None, None, solver, budget)
-        if solution.chosen is None:
-            return None
-        plan: list[list[int]] = [[] for _ in range(m)]
-        free = [list(uavs) for uavs in self.classes]
-        for r in solution.chosen:
-            c, route = columns[r]
-            plan[free[c].pop(0)] = list(route.tasks)
-        return plan
-
-
-class _CoverLP:
-    """min sum of tasks left out; every task covered once; at most |c| routes of class
-    c (highspy, re-solved after each batch of columns)."""
-
-    def __init__(self, n: int, sizes: list[int], budget: TimeBudget):
-        self.n, self.budget = n, budget
-        self.h = quiet_highs(budget)
-        inf = highspy.kHighsInf
-        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf)])
-        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float)])
-        self.h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
-                       np.array([], dtype=np.int32), np.array([]))
-        rows = np.arange(n, dtype=np.int32)
-        self.h.addCols(n, np.ones(n), np.zeros(n), np.full(n, inf), n, rows, rows, np.ones(n))
-        self.known: set[tuple[int, tuple[int, ...]]] = set()
-
-    def add(self, c: int, tasks: np.ndarray) -> bool:
-        """A route of class c over instance tasks ``tasks`` (repeats counted)."""
-        key = (c, tuple(int(j) for j in tasks))
-        if key in self.known:
-            return False
-        self.known.add(key)
-        rows, counts = np.unique(np.asarray(tasks, dtype=np.int64), return_counts=True)
-        index = np.append(rows, self.n + c).astype(np.int32)
-        self.h.addCol(0.0, 0.0, highspy.kHighsInf, index.size, index,
-                      np.append(counts, 1).astype(float))
-        return True
-
-    def solve(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """(tasks left out, task duals, class duals)."""
-        run_lp(self.h, self.budget, "cap cover LP")
-        y = np.asarray(self.h.getSolution().row_dual)
-        return float(self.h.getInfo().objective_function_value), y[:self.n], y[self.n:]
+        """A plan of the probes' walks below ``below_s`` (:func:`plan_of_walks`)."""
+        return plan_of_walks(self.classes, self.datas, walks, below_s, n, m, solver, budget)
 
 
 def route_cap_probes(ctx: SolveContext) -> int:

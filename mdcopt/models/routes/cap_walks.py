@@ -9,6 +9,11 @@ grid's ng-walks within the cap is at most that of every route within the cap, wh
 what the certificate of :mod:`mdcopt.models.routes.cap_cover` needs. Energy is left
 out, a further relaxation.
 
+With a weight w on the route's time (the mean's reduced cost ``w c_r - sum pi - mu``,
+:mod:`mdcopt.models.routes.time_bound`), a walk is also charged w times its grid time
+home: its arrival step plus the flight home rounded down, never more than the route's
+time, so the least reduced cost is still a lower bound over the routes within the cap.
+
 The DP runs forward over the grid. The state (step, task, ng memory) holds the least
 reduced cost of a walk that reaches the task at that step. A state no better than the
 same (task, memory) at an earlier step is not extended: the earlier one can make every
@@ -59,7 +64,7 @@ class CapWalks:
     def __init__(self, data: ClassData, ng: NgRelaxation, cap_s: float, step_s: float):
         if not 0.0 < step_s <= least_leg_s(data):
             raise ValueError(f"grid step {step_s} s must be in (0, the shortest leg]")
-        self.data, self.ng = data, ng
+        self.data, self.ng, self.step_s = data, ng, step_s
         self.memories = 1 << ng.g
         self.first = _steps_down(data.out_s + data.tran_s, step_s)
         self.legs = _steps_down(data.leg_s + data.tran_s[None, :], step_s)
@@ -70,6 +75,7 @@ class CapWalks:
         self._flat = np.empty((self.last_step + 1) * data.size * self.memories)
         self.steps = self._flat.reshape(self.last_step + 1, data.size, self.memories)
         self._start = self._arc = np.zeros(0)  # the last run's first-leg and leg costs
+        self._home: NDArray[np.int64] | None = None  # the last timed run's end steps
 
     @property
     def starts(self) -> NDArray[np.bool_]:
@@ -77,10 +83,11 @@ class CapWalks:
         return self.data.out_ok & (self.first <= self.latest)
 
     def least(self, duals: NDArray[np.float64], mu: float,
-              budget: TimeBudget | None = None) -> NDArray[np.float64]:
+              budget: TimeBudget | None = None, weight: float = 0.0) -> NDArray[np.float64]:
         """Run the DP at the duals (the class's tasks, local order) and the class row's
         dual ``mu``; returns, per (last task, memory), the least reduced cost
-        ``-sum of duals visited - mu`` of a walk home within the cap (inf: none)."""
+        ``weight * grid time home - sum of duals visited - mu`` of a walk home within
+        the cap (inf: none)."""
         d, k, g = self.data, self.data.size, self.memories
         self._start = np.where(self.starts, -duals, np.inf)
         self._arc = np.where(d.leg_ok, -duals[None, :], np.inf)
@@ -104,7 +111,30 @@ class CapWalks:
             value = here[tails, mems][:, None] + self._arc[tails]
             cells = (arrive * k + heads) * g + memory
             np.minimum.at(flat, cells[ok], value[ok])
-        return best - mu
+        self._home = None
+        if weight == 0.0:
+            return best - mu
+        return self._timed(weight, budget) - mu
+
+    def _timed(self, weight: float, budget: TimeBudget | None) -> NDArray[np.float64]:
+        """Per (last task, memory), the least ``value + weight * (step + steps home) *
+        step_s`` over the grid, and (in ``_home``) the step it is reached at."""
+        k, g = self.data.size, self.memories
+        back = _steps_down(self.data.back_s, self.step_s)
+        best = np.full((k, g), np.inf)
+        home = np.zeros((k, g), dtype=np.int64)
+        for t0 in range(0, self.last_step + 1, CHECK_EVERY_STEPS):
+            if budget is not None:
+                budget.check()
+            block = self.steps[t0:t0 + CHECK_EVERY_STEPS]
+            at = np.arange(t0, t0 + block.shape[0])
+            timed = block + weight * self.step_s * (at[:, None, None] + back[None, :, None])
+            first = np.argmin(timed, axis=0)
+            value = np.take_along_axis(timed, first[None], axis=0)[0]
+            better = value < best
+            best[better], home[better] = value[better], first[better] + t0
+        self._home = home
+        return best
 
     def walks(self, reduced: NDArray[np.float64], limit: int, below: float
               ) -> list[list[int]]:
@@ -116,7 +146,7 @@ class CapWalks:
         for cell in order.tolist():
             b, mem = divmod(cell, self.memories)
             column = self.steps[:, b, mem]
-            t = int(np.argmin(column))
+            t = int(np.argmin(column) if self._home is None else self._home[b, mem])
             walk = self._trace(t, b, mem, float(column[t]))
             if walk is not None and walk not in out:
                 out.append(walk)

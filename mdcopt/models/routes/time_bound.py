@@ -1,0 +1,153 @@
+"""The timed route bound: the mean's route LP with the deadlines in its pricing.
+
+The route model's ng pricing and the arc model's LP leave the deadlines to branching,
+so where they bind, both bounds are weak (tight deadlines: ``paper/exact.md``,
+section 4). Here the mean's master LP (eq. 15, ``min (1/m) sum c_r x_r``, every task
+once, at most ``|c|`` routes of class c) is priced over a class's grid ng-walks
+(:class:`mdcopt.models.routes.cap_walks.CapWalks` with the weight 1/m on the walk's
+time), which keep every deadline on the grid.
+
+Which routes the walks must stand for: those of a plan with a mean of at most U (the
+best plan's). Its routes each take at most m U, and each ends at most at the largest
+``deadline + flight home`` of its class. So a class's walks run within the smaller
+of the two, and for any duals, :func:`mdcopt.models.routes.walk_lp.dual_bound` with the
+walks' least reduced costs is at most the mean of every plan at most U: a lower bound
+on the optimum (Lasdon's bound, on a relaxation of the routes).
+
+It runs before the models, for the mean without drops, where the deadlines bind
+(:func:`deadlines_bind`); the plans it finds on the way (the integer cover over its
+elementary walks) go to the evaluator.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+
+from mdcopt.models.budget import TimeUp
+from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
+from mdcopt.models.context import SolveContext
+from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
+
+GRID_STEPS = 6000
+"""Grid steps over the longest class horizon."""
+
+NG_SIZE = 6
+"""ng neighbourhood size of the walks."""
+
+MAX_GRID_CELLS = 40_000_000
+"""States of the classes' DPs together, at most (8 bytes each: 320 MB)."""
+
+TIME_SHARE = 0.3
+"""Share of the time left the bound may take."""
+
+MAX_ROUNDS = 300
+"""Rounds of column generation, at most."""
+
+WALKS_PER_ROUND = 30
+"""New columns per class and round."""
+
+PLAN_TIME_S = 10.0
+"""Time of the integer cover over the walks at the end, at most, s."""
+
+BINDING_SHARE = 0.4
+"""The deadlines bind when half of the best plan's tasks finish later than this share
+of their deadline (seed 0 of the nine n = 50 cells, OR-Tools' plan: 0.22-0.36 with the
+paper's slack 1-2, 0.47-0.67 with 0.1-0.4)."""
+
+
+def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
+                   routes: list[list[int]]) -> bool:
+    """Whether half of the plan's tasks finish later than :data:`BINDING_SHARE` of
+    their deadline (tasks without one count as early)."""
+    shares = []
+    for uavs, data in zip(classes, datas, strict=True):
+        local = data.local_of()
+        for i in uavs:
+            t = 0.0
+            for k, j in enumerate(routes[i]):
+                b = local[j]
+                a = local[routes[i][k - 1]] if k else None
+                t += (data.out_s[b] if a is None else data.leg_s[a, b]) + data.tran_s[b]
+                shares.append(t / data.finish_cap_s[b])
+    return bool(shares) and float(np.median(shares)) > BINDING_SHARE
+
+
+def route_time_bound(ctx: SolveContext) -> float | None:
+    """Raise the mean's bound by the timed route LP (see the module) within
+    :data:`TIME_SHARE` of the time left; returns the bound it proved (None: it did
+    not run)."""
+    if ctx.objective != "avg" or ctx.routes is None or ctx.allow_drop or ctx.gap_closed:
+        return None
+    classes = uav_classes(ctx.instance)
+    datas = [class_data(ctx.instance, c, ctx.shortened) for c in classes]
+    if not deadlines_bind(datas, classes, ctx.routes):
+        return None
+    walks = _walks(ctx, classes, datas)
+    if walks is None:
+        ctx.note("timed route bound: a leg too short for a grid within memory; not run")
+        return None
+    budget = ctx.budget.share(TIME_SHARE * ctx.budget.left_s())
+    sizes = [len(c) for c in classes]
+    lp = WalkLP(ctx.instance.n, sizes, 2.0 * ctx.value_s, budget)
+    given: list[tuple[int, list[int]]] = []
+    weight = 1.0 / ctx.instance.m
+    for c, w in walks:
+        for b in np.flatnonzero(w.starts).tolist():
+            lp.add(c, datas[c].tasks[[b]], weight * route_cost_s(datas[c], [b]))
+            given.append((c, [b]))
+    best = -np.inf
+    with contextlib.suppress(TimeUp):
+        for _ in range(MAX_ROUNDS):
+            _, pi, mu = lp.solve()
+            least = [np.inf] * len(sizes)
+            added = 0
+            for c, w in walks:
+                data = datas[c]
+                reduced = w.least(pi[data.tasks], float(mu[c]), budget, weight)
+                least[c] = float(reduced.min())
+                for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9):
+                    if lp.add(c, data.tasks[walk], weight * route_cost_s(data, walk)):
+                        added += 1
+                        given.append((c, walk))
+            best = max(best, dual_bound(pi, mu, sizes, least))
+            ctx.raise_bound(best, "timed route LP")
+            if not added or ctx.gap_closed:
+                break
+    ctx.stats["timed_route_bound_s"] = best
+    _offer_plan(ctx, classes, datas, given)
+    return best
+
+
+def _walks(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
+           ) -> list[tuple[int, CapWalks]] | None:
+    """Each serving class's walks within its horizon (see the module), on one grid of
+    :data:`GRID_STEPS` steps over the longest horizon, coarser within the memory cap,
+    never longer than the shortest leg (None where that breaks the cap)."""
+    m = ctx.instance.m
+    horizons = [min(m * ctx.value_s, float(np.max(d.finish_cap_s + d.back_s)))
+                if d.size else 0.0 for d in datas]
+    longest = max(horizons)
+    cells = sum(d.size * (1 << min(NG_SIZE, d.size)) for d in datas)
+    fewest_s = longest * cells / MAX_GRID_CELLS
+    least_s = min(least_leg_s(d) for d in datas if d.size)
+    if not least_s >= fewest_s:
+        return None
+    step_s = min(least_s, max(longest / GRID_STEPS, fewest_s))
+    return [(c, CapWalks(d, NgRelaxation(d, NG_SIZE), h, step_s))
+            for c, (d, h) in enumerate(zip(datas, horizons, strict=True)) if d.size]
+
+
+def _offer_plan(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
+                walks: list[tuple[int, list[int]]]) -> None:
+    """The integer cover over the elementary walks, offered to the evaluator."""
+    if ctx.budget.expired or ctx.gap_closed:
+        return
+    share = ctx.budget.share(min(PLAN_TIME_S, 0.1 * ctx.budget.left_s()))
+    with contextlib.suppress(TimeUp):
+        plan = plan_of_walks(classes, datas, walks, np.inf, ctx.instance.n, ctx.instance.m,
+                             ctx.solver, share)
+        ctx.offer(plan, "timed route LP, integer cover")
