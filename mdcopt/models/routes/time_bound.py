@@ -53,10 +53,11 @@ WALKS_PER_ROUND = 30
 PLAN_TIME_S = 10.0
 """Time of the integer cover over the walks at the end, at most, s."""
 
-BINDING_SHARE = 0.4
+BINDING_SHARE = 0.45
 """The deadlines bind when half of the best plan's tasks finish later than this share
-of their deadline (seed 0 of the nine n = 50 cells, OR-Tools' plan: 0.22-0.36 with the
-paper's slack 1-2, 0.47-0.67 with 0.1-0.4)."""
+of their deadline. The median share, with OR-Tools' plan of 1 s (n = 50, the nine
+cells): 0.16-0.44 with the paper's slack 1-2 (seeds 0-29; 4 of the 270 scenarios
+above 0.40), 0.47-0.69 with ``--deadline-slack 0.1-0.4`` (seeds 0-9)."""
 
 
 def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
@@ -86,6 +87,14 @@ def route_time_bound(ctx: SolveContext) -> float | None:
     datas = [class_data(ctx.instance, c, ctx.shortened) for c in classes]
     if not deadlines_bind(datas, classes, ctx.routes):
         return None
+    return timed_bound(ctx, classes, datas)
+
+
+def timed_bound(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
+                ) -> float | None:
+    """The timed route LP's bound on the mean, raised in ``ctx`` round by round, and
+    the integer cover over its walks offered (see the module); needs a plan. Returns
+    the bound (None: the grid does not fit in memory, or no round ended in time)."""
     walks = _walks(ctx, classes, datas)
     if walks is None:
         ctx.note("timed route bound: a leg too short for a grid within memory; not run")
@@ -117,8 +126,10 @@ def route_time_bound(ctx: SolveContext) -> float | None:
             ctx.raise_bound(best, "timed route LP")
             if not added or ctx.gap_closed:
                 break
-    ctx.stats["timed_route_bound_s"] = best
     _offer_plan(ctx, classes, datas, given)
+    if not np.isfinite(best):
+        return None
+    ctx.stats["timed_route_bound_s"] = best
     return best
 
 

@@ -1,0 +1,137 @@
+"""The timed route bound: its walks bound every route within the horizon at the mean's
+reduced costs, and its bound never passes the optimum."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import itertools
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mdcopt.instance import Instance
+from mdcopt.models.classes import class_data, route_cost_s, uav_classes
+from mdcopt.models.context import SolveContext
+from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.time_bound import deadlines_bind, route_time_bound, timed_bound
+
+from .brute_force import brute_force
+from .test_arc_cuts import shared_depot
+from .test_cap_cover import _instance, _routes_within
+
+
+@functools.cache
+def _truth(kind: str, seed: int, objective: str = "avg"
+           ) -> tuple[float, list[list[int]]] | None:
+    return brute_force(_instance(kind, seed), objective)
+
+
+@settings(max_examples=60, deadline=None)
+@given(kind=st.sampled_from(["shared", "tiny"]), seed=st.integers(0, 9),
+       ratio=st.floats(0.2, 1.2), grid=st.sampled_from([1.0, 0.3, 0.05]),
+       ng_size=st.integers(1, 6), weight=st.floats(0.05, 2.0), dual_seed=st.integers(0, 1000))
+def test_timed_walks_bound_every_route_within_the_horizon(kind, seed, ratio, grid, ng_size,
+                                                          weight, dual_seed):
+    # Claimed (cap_walks): with a weight on the time, the DP's least reduced cost is at
+    # most ``weight * time - duals - mu`` of every elementary route within the cap.
+    instance = _instance(kind, seed)
+    data = class_data(instance, uav_classes(instance)[0])
+    if data.size == 0 or data.size > 6:
+        return
+    longest = max(route_cost_s(data, [b]) for b in range(data.size))
+    cap_s = ratio * longest * data.size / 2
+    rng = np.random.default_rng(dual_seed)
+    duals, mu = rng.uniform(-5, 60, data.size), float(-rng.uniform(0, 30))
+    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    least = walks.least(duals, mu, weight=weight)
+    truth = [weight * route_cost_s(data, r) - duals[r].sum() - mu
+             for r in _routes_within(data, cap_s)]
+    if truth:
+        assert least.min() <= min(truth) + 1e-9
+    # Each walk it returns costs at least what the grid charged it (legs rounded down).
+    for walk in walks.walks(least, 10, below=np.inf):
+        real = weight * route_cost_s(data, walk) - duals[walk].sum() - mu
+        b = walk[-1]
+        assert real >= least[b].min() - 1e-9
+
+
+def _bound_from(kind: str, seed: int, start: list[list[int]]) -> tuple[float | None, float]:
+    instance = _instance(kind, seed)
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    assert ctx.offer(start, "a plan")
+    classes = uav_classes(instance)
+    return timed_bound(ctx, classes, [class_data(instance, c) for c in classes]), ctx.value_s
+
+
+def _cases() -> list[tuple[str, int]]:
+    return [(k, s) for k, s in itertools.product(["shared", "tiny"], range(10))
+            if _truth(k, s) is not None]
+
+
+def test_bound_never_passes_the_optimum():
+    # From the mean's optimum and from a worse plan (the makespan's optimum, whose
+    # horizon m x its mean is longer), the bound stays at most the optimum.
+    checked = 0
+    for kind, seed in _cases():
+        optimum, plan = _truth(kind, seed)
+        starts = [plan]
+        other = _truth(kind, seed, "makespan")
+        if other is not None:
+            starts.append(other[1])
+        for start in starts:
+            bound, _ = _bound_from(kind, seed, start)
+            assert bound is not None
+            assert bound <= optimum * (1 + 1e-9) + 1e-9
+            checked += 1
+    assert checked >= 20
+
+
+def test_bound_is_close_to_the_optimum_where_deadlines_bite():
+    # Not vacuous: on most instances the bound is within 5 % of the optimum.
+    close = 0
+    cases = _cases()
+    for kind, seed in cases:
+        optimum, plan = _truth(kind, seed)
+        bound, _ = _bound_from(kind, seed, plan)
+        close += bound >= 0.95 * optimum
+    assert len(cases) >= 10 and close >= 0.7 * len(cases)
+
+
+def _with_deadlines(instance: Instance, deadlines: list[float | None]) -> Instance:
+    tasks = tuple(dataclasses.replace(t, deadline_s=d)
+                  for t, d in zip(instance.tasks, deadlines, strict=True))
+    return dataclasses.replace(instance, tasks=tasks)
+
+
+def test_deadlines_bind_only_near_the_plan_finish_times():
+    instance = shared_depot(1)
+    _, plan = brute_force(instance, "avg")
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    assert ctx.offer(plan, "the optimum")
+    classes = uav_classes(instance)
+    finish = {t.id: v.finish_s for t, v in zip(instance.tasks,
+                                               ctx_schedule(instance, plan), strict=True)}
+    loose = _with_deadlines(instance, [None] * instance.n)
+    tight = _with_deadlines(instance, [1.2 * finish[t.id] for t in instance.tasks])
+    for case, expect in ((loose, False), (tight, True)):
+        datas = [class_data(case, c) for c in classes]
+        assert deadlines_bind(datas, classes, plan) is expect
+
+
+def ctx_schedule(instance: Instance, plan: list[list[int]]):
+    from mdcopt.evaluator import evaluate
+    from mdcopt.plan import Plan
+
+    schedule = evaluate(instance, Plan.from_indices(instance, plan)).schedule
+    return [schedule[t.id] for t in instance.tasks]
+
+
+def test_bound_runs_for_the_mean_with_a_plan_only():
+    instance = shared_depot(1)
+    assert route_time_bound(SolveContext.create(instance, "avg", 30.0)) is None
+    ctx = SolveContext.create(instance, "makespan", 30.0)
+    ctx.offer(brute_force(instance, "makespan")[1], "the optimum")
+    assert route_time_bound(ctx) is None
