@@ -41,6 +41,16 @@ class Outcome:
     infeasible: str | None = None
 
 
+@dataclass(frozen=True)
+class BarredLegs:
+    """Legs that no plan with an objective below ``below_s`` flies: per UAV class (in
+    the order of :func:`mdcopt.models.classes.uav_classes`), a (task, task) boolean
+    array over the class's local tasks (``paper/exact.md``, section 4)."""
+
+    below_s: float
+    legs: tuple[Any, ...]
+
+
 @dataclass
 class Progress:
     """Events of a solve: the trace ``[t_s, incumbent_s, bound_s]`` and, when
@@ -120,6 +130,7 @@ class SolveContext:
     bound_source: str | None = None  # ... and proved the best bound
     shortened: bool = False  # legs shortened by the collection radii: a relaxation
     candidates: list[list[list[int]]] = field(default_factory=list)  # plans kept, in order
+    barred: BarredLegs | None = None  # legs no plan better than a given value flies
     _relaxed: RelaxedScorer | None = None
 
     @property

@@ -16,7 +16,13 @@ from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.ng import NgRelaxation
-from mdcopt.models.routes.time_bound import deadlines_bind, route_time_bound, timed_bound
+from mdcopt.models.routes.time_bound import (
+    bar_legs,
+    deadlines_bind,
+    route_time_bound,
+    timed_bound,
+    timed_rounds,
+)
 
 from .brute_force import brute_force
 from .test_arc_cuts import shared_depot
@@ -135,3 +141,68 @@ def test_bound_runs_for_the_mean_with_a_plan_only():
     ctx = SolveContext.create(instance, "makespan", 30.0)
     ctx.offer(brute_force(instance, "makespan")[1], "the optimum")
     assert route_time_bound(ctx) is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=st.sampled_from(["shared", "tiny"]), seed=st.integers(0, 9),
+       ratio=st.floats(0.3, 1.2), grid=st.sampled_from([1.0, 0.3]),
+       ng_size=st.integers(1, 6), weight=st.floats(0.05, 2.0), dual_seed=st.integers(0, 1000))
+def test_leg_least_bounds_every_route_through_the_leg(kind, seed, ratio, grid, ng_size,
+                                                      weight, dual_seed):
+    # Claimed (cap_walks.leg_least): per leg, at most the reduced cost of every
+    # elementary route within the cap that flies it.
+    instance = _instance(kind, seed)
+    data = class_data(instance, uav_classes(instance)[0])
+    if data.size < 2 or data.size > 6:
+        return
+    longest = max(route_cost_s(data, [b]) for b in range(data.size))
+    cap_s = ratio * longest * data.size / 2
+    rng = np.random.default_rng(dual_seed)
+    duals, mu = rng.uniform(-5, 60, data.size), float(-rng.uniform(0, 30))
+    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    through = walks.leg_least(duals, mu, weight)
+    for route in _routes_within(data, cap_s):
+        reduced = weight * route_cost_s(data, route) - duals[route].sum() - mu
+        for a, b in itertools.pairwise(route):
+            assert through[a, b] <= reduced + 1e-9
+
+
+def test_barred_legs_are_not_flown_by_a_better_plan():
+    # From a plan above the optimum (the makespan's optimum), the legs the bound bars
+    # are flown by no plan below it: not by the mean's optimum.
+    barred = checked = 0
+    for kind, seed in _cases():
+        optimum, plan = _truth(kind, seed)
+        other = _truth(kind, seed, "makespan")
+        if other is None:
+            continue
+        instance = _instance(kind, seed)
+        ctx = SolveContext.create(instance, "avg", 30.0)
+        assert ctx.offer(other[1], "a worse plan")
+        if not ctx.value_s > optimum * (1 + 1e-9):
+            continue
+        classes = uav_classes(instance)
+        datas = [class_data(instance, c) for c in classes]
+        rounds = timed_rounds(ctx, classes, datas)
+        bar_legs(ctx, datas, rounds)
+        assert ctx.barred is not None and rounds.duals is not None
+        checked += 1
+        # Every route that could be in a plan below the best one (its reduced cost
+        # within the room the bound leaves) flies no barred leg.
+        pi, mu, least = rounds.duals
+        room = ctx.value_s - rounds.best
+        for c, data in enumerate(datas):
+            for route in _routes_within(data, np.inf):
+                reduced = (route_cost_s(data, route) / instance.m
+                           - pi[data.tasks[route]].sum() - mu[c])
+                if reduced - min(0.0, least[c]) <= room:
+                    assert not any(ctx.barred.legs[c][a, b]
+                                   for a, b in itertools.pairwise(route))
+        for c, uavs in enumerate(classes):
+            local = datas[c].local_of()
+            for i in uavs:
+                for a, b in itertools.pairwise(plan[i]):
+                    assert not ctx.barred.legs[c][local[a], local[b]]
+        barred += sum(int(legs.sum()) for legs in ctx.barred.legs)
+    print(checked, barred)
+    assert checked >= 3 and barred > 0  # not vacuous

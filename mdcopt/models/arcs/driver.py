@@ -37,6 +37,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 
@@ -116,6 +117,7 @@ class ArcLoop:
         self.ctx = ctx
         self.model, self.data = build_arc_model(ctx.instance, ctx.objective, ctx.shortened)
         _add_route_count(self.model, self.data, ctx.instance.m)
+        self.below_s = _bar(self.model, ctx)
         self.opt = exact_highs()
         self.arcs = list(self.model.A)
         self.found: ImprovingSolutions | None = None
@@ -141,7 +143,9 @@ class ArcLoop:
         return max(self.root_bound, min(b.bound_s for b in self.branches))
 
     def _report_bound(self, source: str) -> None:
-        bound = self.bound_s()
+        # With barred legs the model holds only the plans below ``below_s``: its bound
+        # says that every plan costs at least the smaller of the two.
+        bound = min(self.bound_s(), self.below_s)
         if math.isfinite(bound):
             self.ctx.raise_bound(bound, source)
 
@@ -406,6 +410,18 @@ def _add_route_count(model: pyo.ConcreteModel, data: ArcModelData, m: int) -> No
     model.route_count = pyo.Constraint(
         expr=pyo.inequality(model.routes_min, flown, model.routes_max),
         doc="the branch's number of routes")
+
+
+def _bar(model: pyo.ConcreteModel, ctx: SolveContext) -> float:
+    """Give the legs in ``ctx.barred`` an upper bound of 0; returns the value below
+    which the model still holds every plan (inf: nothing barred). The arc model's
+    classes are the context's for ``avg`` (:func:`arc_classes`)."""
+    if ctx.barred is None or ctx.objective != "avg":
+        return math.inf
+    for c, legs in enumerate(ctx.barred.legs):
+        for a, b in np.argwhere(legs).tolist():
+            model.x[c, a + 1, b + 1].setub(0)
+    return ctx.barred.below_s
 
 
 def solve_arcs(ctx: SolveContext) -> Outcome:

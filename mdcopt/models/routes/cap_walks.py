@@ -136,6 +136,61 @@ class CapWalks:
         self._home = home
         return best
 
+    def leg_least(self, duals: NDArray[np.float64], mu: float, weight: float,
+                  budget: TimeBudget | None = None) -> NDArray[np.float64]:
+        """Per leg a -> b (local tasks), the least reduced cost (as :meth:`least`) of
+        a walk home within the cap that flies it (inf: none). Runs the DP forward,
+        then backward over the grid: the least cost still to come from each state,
+        home included."""
+        self.least(duals, mu, budget, weight)
+        ahead = self._ahead(duals, mu, weight, budget)
+        d, k, g = self.data, self.data.size, self.memories
+        flat = ahead.reshape(-1)
+        moves, targets = self._moves()
+        out = np.full((k, k), np.inf)
+        for t in range(self.last_step + 1):
+            if budget is not None and t % CHECK_EVERY_STEPS == 0:
+                budget.check()
+            here = self.steps[t]
+            arrive = t + self.legs
+            ok = moves & (arrive <= self.latest[None, :])[:, :, None] \
+                & np.isfinite(here)[:, None, :]
+            if not ok.any():
+                continue
+            cells = np.where(ok, arrive[:, :, None] * (k * g) + targets, 0)
+            value = here[:, None, :] - duals[None, :, None] + flat[cells]
+            np.minimum(out, np.where(ok, value, np.inf).min(axis=2), out=out)
+        return np.where(d.leg_ok, out, np.inf)
+
+    def _moves(self) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+        """(a, b, memory): whether the move a -> b is allowed from that memory, and the
+        flat index (within one step's block) of the state it reaches."""
+        k, g = self.data.size, self.memories
+        moves = self.data.leg_ok[:, :, None] & (self.ng.to >= 0)
+        targets = np.arange(k)[None, :, None] * g + np.maximum(self.ng.to, 0)
+        return moves, targets
+
+    def _ahead(self, duals: NDArray[np.float64], mu: float, weight: float,
+               budget: TimeBudget | None) -> NDArray[np.float64]:
+        """(step, task, memory): the least reduced cost still to come from the state,
+        the flight home and ``-mu`` included (inf: the state cannot get home in time)."""
+        k, g = self.data.size, self.memories
+        back = _steps_down(self.data.back_s, self.step_s)
+        ahead = np.full_like(self.steps, np.inf)
+        flat = ahead.reshape(-1)
+        moves, targets = self._moves()
+        for t in range(self.last_step, -1, -1):
+            if budget is not None and t % CHECK_EVERY_STEPS == 0:
+                budget.check()
+            arrive = t + self.legs
+            ok = moves & (arrive <= self.latest[None, :])[:, :, None]
+            cells = np.where(ok, arrive[:, :, None] * (k * g) + targets, 0)
+            onward = np.where(ok, -duals[None, :, None] + flat[cells], np.inf).min(axis=1)
+            home = weight * self.step_s * (t + back) - mu
+            ahead[t] = np.where((t <= self.latest)[:, None],
+                                np.minimum(home[:, None], onward), np.inf)
+        return ahead
+
     def walks(self, reduced: NDArray[np.float64], limit: int, below: float
               ) -> list[list[int]]:
         """The walks (local task indices) of the last run with reduced cost under

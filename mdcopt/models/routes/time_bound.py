@@ -22,18 +22,22 @@ elementary walks) go to the evaluator.
 from __future__ import annotations
 
 import contextlib
+from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
-from mdcopt.models.budget import TimeUp
+from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
-from mdcopt.models.context import SolveContext
+from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
 
-GRID_STEPS = 6000
-"""Grid steps over the longest class horizon."""
+GRID_STEPS = (3000, 24000)
+"""Grid steps over the longest class horizon of each stage: a coarse grid that the
+column generation converges on quickly, then as fine a one as the memory cap allows
+(fewer steps there), from the coarse one's columns."""
 
 NG_SIZE = 6
 """ng neighbourhood size of the walks."""
@@ -49,6 +53,13 @@ MAX_ROUNDS = 300
 
 WALKS_PER_ROUND = 30
 """New columns per class and round."""
+
+BAR_TIME_SHARE = 0.1
+"""Share of the time left that the reduced-cost fixing may take."""
+
+BAR_SLACK = 1e-7
+"""A leg is barred only when its walks' least reduced cost exceeds the room by this
+(relative to the best plan): far above the float noise of the DP's sums."""
 
 PLAN_TIME_S = 10.0
 """Time of the integer cover over the walks at the end, at most, s."""
@@ -92,52 +103,111 @@ def route_time_bound(ctx: SolveContext) -> float | None:
 
 def timed_bound(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
                 ) -> float | None:
-    """The timed route LP's bound on the mean, raised in ``ctx`` round by round, and
-    the integer cover over its walks offered (see the module); needs a plan. Returns
-    the bound (None: the grid does not fit in memory, or no round ended in time)."""
-    walks = _walks(ctx, classes, datas)
-    if walks is None:
-        ctx.note("timed route bound: a leg too short for a grid within memory; not run")
+    """The timed route LP's bound on the mean (:func:`timed_rounds`), the integer
+    cover over its walks offered, then the legs it bars (:func:`bar_legs`); needs a
+    plan. Returns the bound (None: the grid does not fit in memory, or no round ended
+    in time)."""
+    rounds = timed_rounds(ctx, classes, datas)
+    _offer_plan(ctx, classes, datas, rounds.given)
+    if rounds.duals is None:
         return None
-    budget = ctx.budget.share(TIME_SHARE * ctx.budget.left_s())
-    sizes = [len(c) for c in classes]
-    lp = WalkLP(ctx.instance.n, sizes, 2.0 * ctx.value_s, budget)
-    given: list[tuple[int, list[int]]] = []
-    weight = 1.0 / ctx.instance.m
-    for c, w in walks:
-        for b in np.flatnonzero(w.starts).tolist():
-            lp.add(c, datas[c].tasks[[b]], weight * route_cost_s(datas[c], [b]))
-            given.append((c, [b]))
-    best = -np.inf
     with contextlib.suppress(TimeUp):
+        bar_legs(ctx, datas, rounds)
+    ctx.stats["timed_route_bound_s"] = rounds.best
+    return rounds.best
+
+
+def timed_rounds(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
+                 ) -> TimedRounds:
+    """Column generation on the grids of :data:`GRID_STEPS` in turn, within
+    :data:`TIME_SHARE` of the time left, each round's bound raised in ``ctx``."""
+    budget = ctx.budget.share(TIME_SHARE * ctx.budget.left_s())
+    lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget)
+    rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m)
+    with contextlib.suppress(TimeUp):
+        for steps in GRID_STEPS:
+            walks = _walks(ctx, datas, steps)
+            if walks is None:
+                ctx.note("timed route bound: a leg too short for a grid within memory")
+                break
+            rounds.run(walks, budget)
+            if ctx.gap_closed:
+                break
+    return rounds
+
+
+@dataclass
+class TimedRounds:
+    """Column generation over the walks of one grid after another, into one LP; the
+    best bound, with its duals, and the walks given to the LP."""
+
+    ctx: SolveContext
+    datas: list[ClassData]
+    lp: WalkLP
+    weight: float
+    best: float = -np.inf
+    given: list[tuple[int, list[int]]] = field(default_factory=list)
+    duals: tuple[NDArray[np.float64], NDArray[np.float64], list[float]] | None = None
+    """pi, mu and each class's least reduced cost at the best bound."""
+
+    def add(self, c: int, walk: list[int]) -> bool:
+        """A walk of class c (local tasks) at its real time; False if known."""
+        data = self.datas[c]
+        if not self.lp.add(c, data.tasks[walk], self.weight * route_cost_s(data, walk)):
+            return False
+        self.given.append((c, walk))
+        return True
+
+    def run(self, walks: list[tuple[int, CapWalks]], budget: TimeBudget) -> None:
+        """Price on these walks until no walk is new, raising the bound every round
+        (the single tasks a walk can serve are the first columns)."""
+        sizes = [len(d.uavs) for d in self.datas]
+        for c, w in walks:
+            for first in np.flatnonzero(w.starts).tolist():
+                self.add(c, [first])
         for _ in range(MAX_ROUNDS):
-            _, pi, mu = lp.solve()
+            _, pi, mu = self.lp.solve()
             least = [np.inf] * len(sizes)
             added = 0
             for c, w in walks:
-                data = datas[c]
-                reduced = w.least(pi[data.tasks], float(mu[c]), budget, weight)
+                reduced = w.least(pi[self.datas[c].tasks], float(mu[c]), budget, self.weight)
                 least[c] = float(reduced.min())
-                for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9):
-                    if lp.add(c, data.tasks[walk], weight * route_cost_s(data, walk)):
-                        added += 1
-                        given.append((c, walk))
-            best = max(best, dual_bound(pi, mu, sizes, least))
-            ctx.raise_bound(best, "timed route LP")
-            if not added or ctx.gap_closed:
-                break
-    _offer_plan(ctx, classes, datas, given)
-    if not np.isfinite(best):
-        return None
-    ctx.stats["timed_route_bound_s"] = best
-    return best
+                added += sum(self.add(c, walk)
+                             for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
+            bound = dual_bound(pi, mu, sizes, least)
+            if bound > self.best:
+                self.best, self.duals = bound, (pi, mu, least)
+            self.ctx.raise_bound(self.best, "timed route LP")
+            if not added or self.ctx.gap_closed:
+                return
 
 
-def _walks(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
+def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds) -> None:
+    """Reduced-cost fixing: the legs through which every walk's reduced cost, at the
+    best bound's duals, leaves no room for a plan below the best one go to
+    ``ctx.barred`` (on the coarse grid: any grid is a relaxation)."""
+    walks = _walks(ctx, datas, GRID_STEPS[0])
+    if rounds.duals is None or walks is None or ctx.gap_closed:
+        return
+    pi, mu, least = rounds.duals
+    room = ctx.value_s - rounds.best
+    budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())
+    legs = [np.zeros((d.size, d.size), dtype=bool) for d in datas]
+    for c, w in walks:
+        through = w.leg_least(pi[datas[c].tasks], float(mu[c]), rounds.weight, budget)
+        legs[c] = datas[c].leg_ok & (through > room + min(0.0, least[c])
+                                     + BAR_SLACK * max(1.0, ctx.value_s))
+    ctx.barred = BarredLegs(ctx.value_s, tuple(legs))
+    barred, flown = sum(int(b.sum()) for b in legs), sum(int(d.leg_ok.sum()) for d in datas)
+    ctx.stats["barred_legs"] = barred
+    ctx.note(f"timed route bound: {barred} of {flown} legs barred by reduced cost")
+
+
+def _walks(ctx: SolveContext, datas: list[ClassData], steps: int
            ) -> list[tuple[int, CapWalks]] | None:
     """Each serving class's walks within its horizon (see the module), on one grid of
-    :data:`GRID_STEPS` steps over the longest horizon, coarser within the memory cap,
-    never longer than the shortest leg (None where that breaks the cap)."""
+    ``steps`` steps over the longest horizon, coarser within the memory cap, never
+    longer than the shortest leg (None where that breaks the cap)."""
     m = ctx.instance.m
     horizons = [min(m * ctx.value_s, float(np.max(d.finish_cap_s + d.back_s)))
                 if d.size else 0.0 for d in datas]
@@ -147,7 +217,7 @@ def _walks(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
     least_s = min(least_leg_s(d) for d in datas if d.size)
     if not least_s >= fewest_s:
         return None
-    step_s = min(least_s, max(longest / GRID_STEPS, fewest_s))
+    step_s = min(least_s, max(longest / steps, fewest_s))
     return [(c, CapWalks(d, NgRelaxation(d, NG_SIZE), h, step_s))
             for c, (d, h) in enumerate(zip(datas, horizons, strict=True)) if d.size]
 
