@@ -8,6 +8,7 @@ import functools
 import itertools
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,10 +20,12 @@ from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.time_bound import (
     bar_legs,
     deadlines_bind,
+    enumerate_better,
     route_time_bound,
     timed_bound,
     timed_rounds,
 )
+from mdcopt.models.routing import heuristic_start
 
 from .brute_force import brute_force
 from .test_arc_cuts import shared_depot
@@ -160,7 +163,7 @@ def test_leg_least_bounds_every_route_through_the_leg(kind, seed, ratio, grid, n
     rng = np.random.default_rng(dual_seed)
     duals, mu = rng.uniform(-5, 60, data.size), float(-rng.uniform(0, 30))
     walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
-    through = walks.leg_least(duals, mu, weight)
+    through = walks.leg_least(duals, mu, weight, walks.ahead(duals, mu, weight))
     for route in _routes_within(data, cap_s):
         reduced = weight * route_cost_s(data, route) - duals[route].sum() - mu
         for a, b in itertools.pairwise(route):
@@ -206,3 +209,35 @@ def test_barred_legs_are_not_flown_by_a_better_plan():
         barred += sum(int(legs.sum()) for legs in ctx.barred.legs)
     print(checked, barred)
     assert checked >= 3 and barred > 0  # not vacuous
+
+
+def _worse_start(kind: str, seed: int, optimum: float) -> SolveContext | None:
+    """A context whose best plan is above the mean's optimum: the makespan's optimum,
+    or else SC-MDC-TA-strict's plan (None: both are optimal for the mean too)."""
+    instance = _instance(kind, seed)
+    other = _truth(kind, seed, "makespan")
+    for start in (None if other is None else other[1], heuristic_start(instance)):
+        ctx = SolveContext.create(instance, "avg", 30.0)
+        if ctx.offer(start, "a worse plan") and ctx.value_s > optimum * (1 + 1e-6):
+            return ctx
+    return None
+
+
+def test_enumeration_finds_and_proves_the_optimum_from_a_worse_plan():
+    # From a plan above the optimum (the integer cover of the walks left out), the
+    # enumeration over the legs not barred finds the optimum and proves it.
+    proven = 0
+    for kind, seed in _cases():
+        optimum, _ = _truth(kind, seed)
+        ctx = _worse_start(kind, seed, optimum)
+        if ctx is None:
+            continue
+        classes = uav_classes(ctx.instance)
+        datas = [class_data(ctx.instance, c) for c in classes]
+        rounds = timed_rounds(ctx, classes, datas)
+        if enumerate_better(ctx, classes, datas, rounds, bar_legs(ctx, datas, rounds)):
+            proven += 1
+            assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
+            assert ctx.plan_source == "timed route enumeration"
+        assert ctx.bound_s <= optimum * (1 + 1e-9)
+    assert proven >= 8

@@ -137,13 +137,12 @@ class CapWalks:
         return best
 
     def leg_least(self, duals: NDArray[np.float64], mu: float, weight: float,
-                  budget: TimeBudget | None = None) -> NDArray[np.float64]:
+                  ahead: NDArray[np.float64], budget: TimeBudget | None = None
+                  ) -> NDArray[np.float64]:
         """Per leg a -> b (local tasks), the least reduced cost (as :meth:`least`) of
-        a walk home within the cap that flies it (inf: none). Runs the DP forward,
-        then backward over the grid: the least cost still to come from each state,
-        home included."""
+        a walk home within the cap that flies it (inf: none): the DP forward, joined
+        with ``ahead`` (:meth:`ahead` at the same duals) after the leg."""
         self.least(duals, mu, budget, weight)
-        ahead = self._ahead(duals, mu, weight, budget)
         d, k, g = self.data, self.data.size, self.memories
         flat = ahead.reshape(-1)
         moves, targets = self._moves()
@@ -170,10 +169,13 @@ class CapWalks:
         targets = np.arange(k)[None, :, None] * g + np.maximum(self.ng.to, 0)
         return moves, targets
 
-    def _ahead(self, duals: NDArray[np.float64], mu: float, weight: float,
-               budget: TimeBudget | None) -> NDArray[np.float64]:
+    def ahead(self, duals: NDArray[np.float64], mu: float, weight: float,
+              budget: TimeBudget | None = None) -> NDArray[np.float64]:
         """(step, task, memory): the least reduced cost still to come from the state,
-        the flight home and ``-mu`` included (inf: the state cannot get home in time)."""
+        ``weight`` times the step home and ``-mu`` included (inf: the state cannot get
+        home in time). A route at the task at time t, with that ng memory, has at
+        least ``ahead[floor(t / step_s)] - weight * t`` still to come: its legs on from
+        there, rounded down, reach the grid's states no later than its own times."""
         k, g = self.data.size, self.memories
         back = _steps_down(self.data.back_s, self.step_s)
         ahead = np.full_like(self.steps, np.inf)

@@ -95,17 +95,23 @@ class Labeling:
         An ng relaxation of the class (:class:`mdcopt.models.routes.ng.NgRelaxation`)
         and its completion bounds at these duals: a label whose reduced cost plus the
         bound of its (task, ng-memory) state exceeds the threshold is pruned.
+    time_bounds
+        Instead of ``ng_bounds`` (with ``ng``): the completion bounds of a time grid,
+        ``(ahead, step_s)`` of :meth:`mdcopt.models.routes.cap_walks.CapWalks.ahead`;
+        a label at time t is bounded by ``ahead[floor(t / step_s)] - weight * t``.
     """
 
     def __init__(self, data: ClassData, cls: int, query: PricingQuery, *,
                  same_set_only: bool = False, keep_per_node: int | None = None,
                  max_labels: int = 2_000_000, budget: TimeBudget | None = None,
-                 ng: object | None = None, ng_bounds: NDArray[np.float64] | None = None):
+                 ng: object | None = None, ng_bounds: NDArray[np.float64] | None = None,
+                 time_bounds: tuple[NDArray[np.float64], float] | None = None):
         self.data, self.cls, self.q = data, cls, query
         self.same_set_only, self.keep_per_node = same_set_only, keep_per_node
         self.max_labels, self.budget = max_labels, budget
-        self.ng_to = None if ng is None or ng_bounds is None else ng.to  # type: ignore[attr-defined]
-        self.ng_bounds = ng_bounds
+        bounded = ng_bounds is not None or time_bounds is not None
+        self.ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
+        self.ng_bounds, self.time_bounds = ng_bounds, time_bounds
         # Label columns.
         self.node: list[int] = []
         self.mask: list[int] = []
@@ -133,6 +139,17 @@ class Labeling:
         q = self.q
         rest = self.total_profit - spent
         return r - rest + q.weight * self.min_back_s - q.mu > q.threshold + COMPARE_ATOL
+
+    def _still_to_come(self, b: int, mem: int, t: float) -> float:
+        """A lower bound on the reduced cost a label at task b, ng memory ``mem`` and
+        time t still adds (-inf without bounds: nothing is pruned)."""
+        if self.time_bounds is not None:
+            ahead, step_s = self.time_bounds
+            step = min(int(t / step_s), ahead.shape[0] - 1)
+            return float(ahead[step, b, mem]) - self.q.weight * t
+        if self.ng_bounds is not None:
+            return float(self.ng_bounds[b, mem])
+        return -math.inf
 
     def _key(self, b: int, msk: int) -> tuple[int, int]:
         return (b, msk) if self.same_set_only else (b, 0)
@@ -178,7 +195,7 @@ class Labeling:
             if t > d.finish_cap_s[b] or (d.powered and e + d.back_j[b] > d.battery_cap_j):
                 continue
             r = q.weight * t - q.duals[b]
-            if self.ng_bounds is not None and r + self.ng_bounds[b, 1] > q.threshold + COMPARE_ATOL:
+            if r + self._still_to_come(b, 1, t) > q.threshold + COMPARE_ATOL:
                 continue
             frontier.append(self._insert(b, 1 << b, t, e, r, self.profit[b], -1, 1))
         return frontier
@@ -206,9 +223,9 @@ class Labeling:
             if self._hopeless(r, sp):
                 continue
             mem = 1
-            if self.ng_to is not None and self.ng_bounds is not None:
+            if self.ng_to is not None:
                 mem = int(self.ng_to[a, b, self.memory[p]])
-                if mem < 0 or r + self.ng_bounds[b, mem] > q.threshold + COMPARE_ATOL:
+                if mem < 0 or r + self._still_to_come(b, mem, t) > q.threshold + COMPARE_ATOL:
                     continue
             # Heuristic pricing keeps few labels per task and round: it compares within
             # the round (``fresh``), not with every label ever made at the task.

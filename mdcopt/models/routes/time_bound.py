@@ -22,6 +22,7 @@ elementary walks) go to the evaluator.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +32,11 @@ from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
 from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
+from mdcopt.models.routes.labeling import Labeling, LabelLimit, PricingQuery, Route, route_of
+from mdcopt.models.routes.master import Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
 
 GRID_STEPS = (3000, 24000)
@@ -56,6 +61,9 @@ WALKS_PER_ROUND = 30
 
 BAR_TIME_SHARE = 0.1
 """Share of the time left that the reduced-cost fixing may take."""
+
+ENUMERATION_TIME_SHARE = 0.3
+"""Share of the time left that the enumeration may take."""
 
 BAR_SLACK = 1e-7
 """A leg is barred only when its walks' least reduced cost exceeds the room by this
@@ -112,7 +120,8 @@ def timed_bound(ctx: SolveContext, classes: list[list[int]], datas: list[ClassDa
     if rounds.duals is None:
         return None
     with contextlib.suppress(TimeUp):
-        bar_legs(ctx, datas, rounds)
+        bounded = bar_legs(ctx, datas, rounds)
+        enumerate_better(ctx, classes, datas, rounds, bounded)
     ctx.stats["timed_route_bound_s"] = rounds.best
     return rounds.best
 
@@ -182,25 +191,94 @@ class TimedRounds:
                 return
 
 
-def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds) -> None:
+def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
+             ) -> list[tuple[int, CapWalks, NDArray[np.float64]]]:
     """Reduced-cost fixing: the legs through which every walk's reduced cost, at the
     best bound's duals, leaves no room for a plan below the best one go to
-    ``ctx.barred`` (on the coarse grid: any grid is a relaxation)."""
+    ``ctx.barred`` (on the coarse grid: any grid is a relaxation). Returns each
+    class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`)."""
     walks = _walks(ctx, datas, GRID_STEPS[0])
     if rounds.duals is None or walks is None or ctx.gap_closed:
-        return
+        return []
     pi, mu, least = rounds.duals
     room = ctx.value_s - rounds.best
     budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())
     legs = [np.zeros((d.size, d.size), dtype=bool) for d in datas]
+    out = []
     for c, w in walks:
-        through = w.leg_least(pi[datas[c].tasks], float(mu[c]), rounds.weight, budget)
+        duals = pi[datas[c].tasks]
+        ahead = w.ahead(duals, float(mu[c]), rounds.weight, budget)
+        through = w.leg_least(duals, float(mu[c]), rounds.weight, ahead, budget)
         legs[c] = datas[c].leg_ok & (through > room + min(0.0, least[c])
                                      + BAR_SLACK * max(1.0, ctx.value_s))
+        out.append((c, w, ahead))
     ctx.barred = BarredLegs(ctx.value_s, tuple(legs))
     barred, flown = sum(int(b.sum()) for b in legs), sum(int(d.leg_ok.sum()) for d in datas)
     ctx.stats["barred_legs"] = barred
     ctx.note(f"timed route bound: {barred} of {flown} legs barred by reduced cost")
+    return out
+
+
+def enumerate_better(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
+                     rounds: TimedRounds,
+                     bounded: list[tuple[int, CapWalks, NDArray[np.float64]]]) -> bool:
+    """The proof by enumeration: every elementary route that keeps its limits and
+    leaves room for a plan below the best one (by its reduced cost at the best
+    bound's duals), over the legs not barred, pruned by the grid's completion bounds;
+    then the integer master over them and the best plan's routes. Returns whether it
+    proved the best plan optimal (the bound is then raised to its value)."""
+    if rounds.duals is None or ctx.barred is None or not bounded or ctx.gap_closed:
+        return False
+    pi, mu, least = rounds.duals
+    room = ctx.value_s - rounds.best
+    budget = ctx.budget.share(ENUMERATION_TIME_SHARE * ctx.budget.left_s())
+    columns: list[tuple[int, Route]] = []
+    try:
+        for c, w, ahead in bounded:
+            data = dataclasses.replace(datas[c], leg_ok=datas[c].leg_ok & ~ctx.barred.legs[c])
+            query = PricingQuery(pi[data.tasks], float(mu[c]), rounds.weight,
+                                 threshold=room + min(0.0, least[c])
+                                 + BAR_SLACK * max(1.0, ctx.value_s))
+            labels = Labeling(data, c, query, same_set_only=True,
+                              max_labels=ENUMERATION_LABELS, budget=budget, ng=w.ng,
+                              time_bounds=(ahead, w.step_s))
+            columns.extend((c, route) for _, route in labels.run())
+            if len(columns) > ENUMERATION_COLUMNS:
+                raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes")
+    except (LabelLimit, TimeUp) as exc:
+        ctx.note(f"timed route enumeration stopped: {exc}")
+        return False
+    ctx.stats["timed_enumerated"] = len(columns)
+    return _integer_master(ctx, classes, datas, columns)
+
+
+def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
+                    columns: list[tuple[int, Route]]) -> bool:
+    """The integer master over the enumerated routes and the best plan's; its plan is
+    offered, and an optimal master proves the best plan optimal."""
+    slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(classes)]
+    incumbent: list[tuple[int, Route]] = []
+    for c, uavs in enumerate(classes):
+        local = datas[c].local_of()
+        incumbent.extend((c, route_of(datas[c], c, [local[j] for j in ctx.routes[i]]))
+                         for i in uavs if ctx.routes is not None and ctx.routes[i])
+    merged, warm = with_incumbent(columns, incumbent)
+    n, m = ctx.instance.n, ctx.instance.m
+    solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, ctx.budget)
+    if solution.chosen is None:
+        return False
+    plan: list[list[int]] = [[] for _ in range(m)]
+    free = [list(uavs) for uavs in classes]
+    for r in solution.chosen:
+        c, route = merged[r]
+        plan[free[c].pop(0)] = list(route.tasks)
+    ctx.offer(plan, "timed route enumeration")
+    if not solution.status.optimal:
+        return False
+    # Every plan below the one it started from flies only enumerated routes, and the
+    # master, with that plan's routes among its columns, found the best of them.
+    ctx.raise_bound(ctx.value_s, "timed route enumeration")
+    return True
 
 
 def _walks(ctx: SolveContext, datas: list[ClassData], steps: int
