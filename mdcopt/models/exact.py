@@ -12,7 +12,8 @@ bound any of them reached (``paper/exact.md`` has the method):
    (:mod:`mdcopt.models.routes.cap_cover`: the route LP at caps below that plan,
    proven by a dual certificate); for ``avg`` where the deadlines bind, the timed
    route bound (:mod:`mdcopt.models.routes.time_bound`: the route LP with the
-   deadlines in its pricing); then the *portfolio*: the
+   deadlines in its pricing, reduced-cost fixing of legs for the arc model, and an
+   enumeration that may prove the best plan optimal); then the *portfolio*: the
    route model (:mod:`mdcopt.models.routes`) where every UAV class can serve at most
    20 tasks, else the arc model (:mod:`mdcopt.models.arcs`); if the first ends without
    a proof and time is left, the other; then the compact model with what is left, so

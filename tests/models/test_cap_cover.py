@@ -13,7 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mdcopt.instance import Instance
-from mdcopt.models.classes import class_data, route_cost_s, route_usable, uav_classes
+from mdcopt.models.classes import (
+    ClassData,
+    class_data,
+    route_cost_s,
+    route_usable,
+    uav_classes,
+)
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_cover import CapCover, route_cap_probes
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
@@ -46,6 +52,24 @@ def _routes_within(data, cap_s: float) -> list[list[int]]:
     return out
 
 
+def random_walks(kind: str, seed: int, ratio: float, grid: float, ng_size: int,
+                 dual_seed: int, dual_high: float
+                 ) -> tuple[ClassData, float, np.ndarray, float, CapWalks] | None:
+    """The first class of a test instance (2-6 tasks), a cap ``ratio`` times half its
+    longest single-task route per task, random duals and its walks on a grid of
+    ``grid`` times the shortest leg (None for a class of another size)."""
+    instance = _instance(kind, seed)
+    data = class_data(instance, uav_classes(instance)[0])
+    if data.size < 2 or data.size > 6:
+        return None
+    longest = max(route_cost_s(data, [b]) for b in range(data.size))
+    cap_s = ratio * longest * data.size / 2
+    rng = np.random.default_rng(dual_seed)
+    duals, mu = rng.uniform(-5, dual_high, data.size), float(-rng.uniform(0, 30))
+    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    return data, cap_s, duals, mu, walks
+
+
 @settings(max_examples=60, deadline=None)
 @given(kind=st.sampled_from(["shared", "tiny"]), seed=st.integers(0, 9),
        ratio=st.floats(0.2, 1.2), grid=st.sampled_from([1.0, 0.3, 0.05]),
@@ -53,15 +77,10 @@ def _routes_within(data, cap_s: float) -> list[list[int]]:
 def test_walks_bound_every_route_within_the_cap(kind, seed, ratio, grid, ng_size, dual_seed):
     # Claimed (cap_walks): the DP's least reduced cost is at most that of every
     # elementary route within the cap, for any duals, on any grid.
-    instance = _instance(kind, seed)
-    data = class_data(instance, uav_classes(instance)[0])
-    if data.size == 0 or data.size > 6:
+    drawn = random_walks(kind, seed, ratio, grid, ng_size, dual_seed, 20.0)
+    if drawn is None:
         return
-    longest = max(route_cost_s(data, [b]) for b in range(data.size))
-    cap_s = ratio * longest * data.size / 2
-    rng = np.random.default_rng(dual_seed)
-    duals, mu = rng.uniform(-5, 20, data.size), float(-rng.uniform(0, 30))
-    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    data, cap_s, duals, mu, walks = drawn
     least = walks.least(duals, mu)
     truth = [-duals[r].sum() - mu for r in _routes_within(data, cap_s)]
     if truth:

@@ -15,8 +15,6 @@ from hypothesis import strategies as st
 from mdcopt.instance import Instance
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
-from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
-from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.time_bound import (
     bar_legs,
     deadlines_bind,
@@ -29,7 +27,7 @@ from mdcopt.models.routing import heuristic_start
 
 from .brute_force import brute_force
 from .test_arc_cuts import shared_depot
-from .test_cap_cover import _instance, _routes_within
+from .test_cap_cover import _instance, _routes_within, random_walks
 
 
 @functools.cache
@@ -46,15 +44,10 @@ def test_timed_walks_bound_every_route_within_the_horizon(kind, seed, ratio, gri
                                                           weight, dual_seed):
     # Claimed (cap_walks): with a weight on the time, the DP's least reduced cost is at
     # most ``weight * time - duals - mu`` of every elementary route within the cap.
-    instance = _instance(kind, seed)
-    data = class_data(instance, uav_classes(instance)[0])
-    if data.size == 0 or data.size > 6:
+    drawn = random_walks(kind, seed, ratio, grid, ng_size, dual_seed, 60.0)
+    if drawn is None:
         return
-    longest = max(route_cost_s(data, [b]) for b in range(data.size))
-    cap_s = ratio * longest * data.size / 2
-    rng = np.random.default_rng(dual_seed)
-    duals, mu = rng.uniform(-5, 60, data.size), float(-rng.uniform(0, 30))
-    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    data, cap_s, duals, mu, walks = drawn
     least = walks.least(duals, mu, weight=weight)
     truth = [weight * route_cost_s(data, r) - duals[r].sum() - mu
              for r in _routes_within(data, cap_s)]
@@ -154,15 +147,10 @@ def test_leg_least_bounds_every_route_through_the_leg(kind, seed, ratio, grid, n
                                                       weight, dual_seed):
     # Claimed (cap_walks.leg_least): per leg, at most the reduced cost of every
     # elementary route within the cap that flies it.
-    instance = _instance(kind, seed)
-    data = class_data(instance, uav_classes(instance)[0])
-    if data.size < 2 or data.size > 6:
+    drawn = random_walks(kind, seed, ratio, grid, ng_size, dual_seed, 60.0)
+    if drawn is None:
         return
-    longest = max(route_cost_s(data, [b]) for b in range(data.size))
-    cap_s = ratio * longest * data.size / 2
-    rng = np.random.default_rng(dual_seed)
-    duals, mu = rng.uniform(-5, 60, data.size), float(-rng.uniform(0, 30))
-    walks = CapWalks(data, NgRelaxation(data, ng_size), cap_s, grid * least_leg_s(data))
+    data, cap_s, duals, mu, walks = drawn
     through = walks.leg_least(duals, mu, weight, walks.ahead(duals, mu, weight))
     for route in _routes_within(data, cap_s):
         reduced = weight * route_cost_s(data, route) - duals[route].sum() - mu

@@ -16,7 +16,11 @@ on the optimum (Lasdon's bound, on a relaxation of the routes).
 
 It runs before the models, for the mean without drops, where the deadlines bind
 (:func:`deadlines_bind`); the plans it finds on the way (the integer cover over its
-elementary walks) go to the evaluator.
+elementary walks) go to the evaluator. Then, at the best bound's duals, the same
+inequality route by route: a backward run of the DP bars the legs that no route of a
+plan below U flies (:func:`bar_legs`, for the arc model), and the routes that may be in
+one are enumerated, pruned by the grid's completion bounds, for an integer master that
+proves the best plan optimal (:func:`enumerate_better`).
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from mdcopt.models.routes.labeling import Labeling, LabelLimit, PricingQuery, Ro
 from mdcopt.models.routes.master import Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
-from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
+from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns, plan_of_walks
 
 GRID_STEPS = (3000, 24000)
 """Grid steps over the longest class horizon of each stage: a coarse grid that the
@@ -267,12 +271,7 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, ctx.budget)
     if solution.chosen is None:
         return False
-    plan: list[list[int]] = [[] for _ in range(m)]
-    free = [list(uavs) for uavs in classes]
-    for r in solution.chosen:
-        c, route = merged[r]
-        plan[free[c].pop(0)] = list(route.tasks)
-    ctx.offer(plan, "timed route enumeration")
+    ctx.offer(plan_of_columns(classes, m, merged, solution.chosen), "timed route enumeration")
     if not solution.status.optimal:
         return False
     # Every plan below the one it started from flies only enumerated routes, and the

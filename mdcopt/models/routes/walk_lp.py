@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import ClassData, route_usable
-from mdcopt.models.routes.labeling import route_of
+from mdcopt.models.routes.labeling import Route, route_of
 from mdcopt.models.routes.master import Slot, quiet_highs, run_lp, solve_master
 
 
@@ -91,9 +91,16 @@ def plan_of_walks(classes: list[list[int]], datas: list[ClassData],
     solution = solve_master(n, m, slots, columns, "avg", None, None, solver, budget)
     if solution.chosen is None:
         return None
+    return plan_of_columns(classes, m, columns, solution.chosen)
+
+
+def plan_of_columns(classes: list[list[int]], m: int, columns: list[tuple[int, Route]],
+                    chosen: list[int]) -> list[list[int]]:
+    """The plan (task indices per UAV) of the chosen (class, route) columns, each class's
+    routes given to its UAVs in order."""
     plan: list[list[int]] = [[] for _ in range(m)]
     free = [list(uavs) for uavs in classes]
-    for r in solution.chosen:
+    for r in chosen:
         c, route = columns[r]
         plan[free[c].pop(0)] = list(route.tasks)
     return plan
