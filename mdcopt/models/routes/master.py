@@ -246,11 +246,14 @@ class MasterSolution:
 
 def solve_master(n: int, m: int, slots: list[Slot], columns: list[tuple[int, Route]],
                  objective: Objective, drop_cost: float | None, warm: list[int] | None,
-                 solver: str, budget: TimeBudget) -> MasterSolution:
+                 solver: str, budget: TimeBudget, presolve_rules_off: int = 0
+                 ) -> MasterSolution:
     """Solve the integer route master within ``budget``, warm-started from the
-    columns ``warm``; with ``drop_cost``, a task may stay unserved at that cost."""
+    columns ``warm``; with ``drop_cost``, a task may stay unserved at that cost.
+    ``presolve_rules_off``: HiGHS's ``presolve_rule_off`` bit mask (HiGHS only)."""
     if solver == HIGHS:
-        return _solve_master_highs(n, m, slots, columns, objective, drop_cost, warm, budget)
+        return _solve_master_highs(n, m, slots, columns, objective, drop_cost, warm, budget,
+                                   presolve_rules_off)
     model = build_route_master_model(n, m, slots, columns, objective, drop_cost)
     if warm is not None:
         _warm_pyomo(model, columns, set(warm), objective)
@@ -276,7 +279,7 @@ def _warm_pyomo(model: pyo.ConcreteModel, columns: list[tuple[int, Route]], warm
 
 def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[int, Route]],
                         objective: Objective, drop_cost: float | None, warm: list[int] | None,
-                        budget: TimeBudget) -> MasterSolution:
+                        budget: TimeBudget, presolve_rules_off: int = 0) -> MasterSolution:
     """The same model as :func:`build_route_master_model`, built from arrays."""
     inf = highspy.kHighsInf
     k = len(slots)
@@ -317,6 +320,8 @@ def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[i
                             np.full(binaries.size, highspy.HighsVarType.kInteger))
     if warm is not None:
         _warm_highs(h, n, k, columns, warm, drop_cost is not None, makespan)
+    if presolve_rules_off:
+        h.setOptionValue("presolve_rule_off", presolve_rules_off)
     h.setOptionValue("time_limit", budget.call_limit_s())
     h.run()
     model_status = h.getModelStatus()

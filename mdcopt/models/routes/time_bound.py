@@ -69,6 +69,17 @@ BAR_TIME_SHARE = 0.1
 ENUMERATION_TIME_SHARE = 0.3
 """Share of the time left that the enumeration may take."""
 
+MASTER_TIME_SHARE = 0.5
+"""Share of the time left that the integer master over the enumerated routes may take
+(the arc model, with the barred legs, gets the rest)."""
+
+MASTER_PRESOLVE_RULES_OFF = (1 << 15) | (1 << 16)
+"""HiGHS's probing and enumeration presolve rules, off for that master (rule numbers of
+HiGHS 1.16): with them, on 99,229 enumerated routes (centre, seed 2,
+``--deadline-slack 0.1-0.4``), its presolve (clique merging) ran 340 s past the solve's
+600 s limit; without them it stopped at its 120 s limit with a bound of 139.456 against
+the plan's 139.697."""
+
 BAR_SLACK = 1e-7
 """A leg is barred only when its walks' least reduced cost exceeds the room by this
 (relative to the best plan): far above the float noise of the DP's sums."""
@@ -267,15 +278,19 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
         incumbent.extend((c, route_of(datas[c], c, [local[j] for j in ctx.routes[i]]))
                          for i in uavs if ctx.routes is not None and ctx.routes[i])
     merged, warm = with_incumbent(columns, incumbent)
-    n, m = ctx.instance.n, ctx.instance.m
-    solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, ctx.budget)
-    if solution.chosen is None:
+    n, m, below_s = ctx.instance.n, ctx.instance.m, ctx.value_s
+    budget = ctx.budget.share(MASTER_TIME_SHARE * ctx.budget.left_s())
+    solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, budget,
+                            presolve_rules_off=MASTER_PRESOLVE_RULES_OFF)
+    # Every plan below the one it started from flies only enumerated routes: the
+    # master's bound holds for them, and an optimal master found the best of them.
+    if solution.status.bound is not None:
+        ctx.raise_bound(min(solution.status.bound, below_s), "timed route master")
+    if solution.chosen is not None:
+        ctx.offer(plan_of_columns(classes, m, merged, solution.chosen),
+                  "timed route enumeration")
+    if not solution.status.optimal or solution.chosen is None:
         return False
-    ctx.offer(plan_of_columns(classes, m, merged, solution.chosen), "timed route enumeration")
-    if not solution.status.optimal:
-        return False
-    # Every plan below the one it started from flies only enumerated routes, and the
-    # master, with that plan's routes among its columns, found the best of them.
     ctx.raise_bound(ctx.value_s, "timed route enumeration")
     return True
 
