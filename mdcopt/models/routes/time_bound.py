@@ -97,7 +97,14 @@ above 0.40), 0.47-0.69 with ``--deadline-slack 0.1-0.4`` (seeds 0-9)."""
 def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
                    routes: list[list[int]]) -> bool:
     """Whether half of the plan's tasks finish later than :data:`BINDING_SHARE` of
-    their deadline (tasks without one count as early)."""
+    their deadline (:func:`median_finish_share`)."""
+    return median_finish_share(datas, classes, routes) > BINDING_SHARE
+
+
+def median_finish_share(datas: list[ClassData], classes: list[list[int]],
+                        routes: list[list[int]]) -> float:
+    """The median over the plan's tasks of finish time / latest finish (0 for a task
+    without a deadline, and for a plan without tasks)."""
     shares = []
     for uavs, data in zip(classes, datas, strict=True):
         local = data.local_of()
@@ -108,7 +115,7 @@ def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
                 a = local[routes[i][k - 1]] if k else None
                 t += (data.out_s[b] if a is None else data.leg_s[a, b]) + data.tran_s[b]
                 shares.append(t / data.finish_cap_s[b])
-    return bool(shares) and float(np.median(shares)) > BINDING_SHARE
+    return float(np.median(shares)) if shares else 0.0
 
 
 def route_time_bound(ctx: SolveContext) -> float | None:

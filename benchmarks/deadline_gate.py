@@ -1,0 +1,58 @@
+"""The timed route bound's gate: the median finish share of OR-Tools' plans per cell.
+
+Usage: python benchmarks/deadline_gate.py [--seeds 0-29] [--deadline-slack 1-2]
+           [--ortools-s 1.0]
+
+For each of the nine n = 50 cells of ``benchmarks/exact.py``, OR-Tools' best plan
+(``--ortools-s`` seconds from SC-MDC-TA-strict's plan and from its own first solution)
+and :func:`mdcopt.models.routes.time_bound.median_finish_share` of it; prints, per
+cell, how many scenarios the gate (:data:`~mdcopt.models.routes.time_bound.BINDING_SHARE`)
+lets through and the least and largest median share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from exact import ALL_CELLS, label_of, seeds_of
+
+from mdcopt.generator import generate
+from mdcopt.models.budget import TimeBudget
+from mdcopt.models.classes import class_data, uav_classes
+from mdcopt.models.context import SolveContext
+from mdcopt.models.routes.time_bound import BINDING_SHARE, median_finish_share
+from mdcopt.models.routing import heuristic_start, ortools_searches
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0-29")
+    parser.add_argument("--deadline-slack", default="1-2")
+    parser.add_argument("--ortools-s", type=float, default=1.0)
+    args = parser.parse_args()
+    print(f"{'cell':<28} {'slack':>8} {'gate':>7} {'least':>6} {'largest':>7}  "
+          f"(gate: median share > {BINDING_SHARE})", flush=True)
+    for cell in ALL_CELLS:
+        shares = []
+        for seed in seeds_of(args.seeds):
+            config = dataclasses.replace(cell.config(50), deadline_slack=args.deadline_slack)
+            instance = generate(seed, config)
+            ctx = SolveContext.create(instance, "avg", 60.0)
+            start = heuristic_start(instance)
+            ctx.offer(start, "SC-MDC-TA-strict")
+            for name, routes in ortools_searches(instance, "avg", TimeBudget(args.ortools_s),
+                                                 start):
+                ctx.offer(routes, name)
+            if ctx.routes is None:
+                continue
+            classes = uav_classes(instance)
+            datas = [class_data(instance, c) for c in classes]
+            shares.append(median_finish_share(datas, classes, ctx.routes))
+        passed = sum(s > BINDING_SHARE for s in shares)
+        print(f"{label_of(cell):<28} {args.deadline_slack:>8} {passed:>3}/{len(shares):<3} "
+              f"{min(shares):6.3f} {max(shares):7.3f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
