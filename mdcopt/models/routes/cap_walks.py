@@ -22,6 +22,7 @@ move it can, at no more cost.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -145,7 +146,7 @@ class CapWalks:
         self.least(duals, mu, budget, weight)
         d, k, g = self.data, self.data.size, self.memories
         flat = ahead.reshape(-1)
-        moves, targets = self._moves()
+        moves, targets = self._moves
         out = np.full((k, k), np.inf)
         for t in range(self.last_step + 1):
             if budget is not None and t % CHECK_EVERY_STEPS == 0:
@@ -161,6 +162,7 @@ class CapWalks:
             np.minimum(out, np.where(ok, value, np.inf).min(axis=2), out=out)
         return np.where(d.leg_ok, out, np.inf)
 
+    @functools.cached_property
     def _moves(self) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
         """(a, b, memory): whether the move a -> b is allowed from that memory, and the
         flat index (within one step's block) of the state it reaches."""
@@ -180,7 +182,7 @@ class CapWalks:
         back = _steps_down(self.data.back_s, self.step_s)
         ahead = np.full_like(self.steps, np.inf)
         flat = ahead.reshape(-1)
-        moves, targets = self._moves()
+        moves, targets = self._moves
         for t in range(self.last_step, -1, -1):
             if budget is not None and t % CHECK_EVERY_STEPS == 0:
                 budget.check()
