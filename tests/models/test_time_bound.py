@@ -18,7 +18,9 @@ from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.time_bound import (
     bar_legs,
     deadlines_bind,
+    enumerate_below,
     enumerate_better,
+    enumeration_targets,
     route_time_bound,
     timed_bound,
     timed_rounds,
@@ -229,3 +231,35 @@ def test_enumeration_finds_and_proves_the_optimum_from_a_worse_plan():
             assert ctx.plan_source == "timed route enumeration"
         assert ctx.bound_s <= optimum * (1 + 1e-9)
     assert proven >= 8
+
+
+def test_enumeration_below_a_target_bounds_or_proves():
+    # Below a target under the optimum, the enumeration proves no plan optimal and
+    # raises the bound to the target at most; below one between the optimum and the
+    # best plan, it finds the optimum and proves it.
+    raised = proven = 0
+    for kind, seed in _cases():
+        optimum, _ = _truth(kind, seed)
+        ctx = _worse_start(kind, seed, optimum)
+        if ctx is None:
+            continue
+        classes = uav_classes(ctx.instance)
+        datas = [class_data(ctx.instance, c) for c in classes]
+        rounds = timed_rounds(ctx, classes, datas)
+        bounded = bar_legs(ctx, datas, rounds)
+        if rounds.best >= optimum * (1 - 1e-6):
+            continue
+        low = (rounds.best + optimum) / 2
+        assert enumerate_below(ctx, classes, datas, rounds, bounded, low) is False
+        assert ctx.bound_s <= low * (1 + 1e-9)
+        raised += ctx.bound_s >= low * (1 - 1e-9)
+        high = (optimum + ctx.value_s) / 2
+        assert enumerate_below(ctx, classes, datas, rounds, bounded, high) is True
+        assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
+        proven += 1
+    assert raised >= 3 and proven >= 3
+
+
+def test_enumeration_targets_double_up_to_the_best_plan():
+    targets = enumeration_targets(100.0, 116.0)
+    assert targets == [101.0, 102.0, 104.0, 108.0, 116.0]

@@ -84,6 +84,10 @@ BAR_SLACK = 1e-7
 """A leg is barred only when its walks' least reduced cost exceeds the room by this
 (relative to the best plan): far above the float noise of the DP's sums."""
 
+TARGET_STEPS = 4
+"""Fractions of the gap the enumeration tries before the whole gap: 1/16, 1/8, 1/4,
+1/2 (:func:`enumeration_targets`)."""
+
 PLAN_TIME_S = 10.0
 """Time of the integer cover over the walks at the end, at most, s."""
 
@@ -214,70 +218,122 @@ class TimedRounds:
 
 
 def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
-             ) -> list[tuple[int, CapWalks, NDArray[np.float64]]]:
+             ) -> list[Bounded]:
     """Reduced-cost fixing: the legs through which every walk's reduced cost, at the
     best bound's duals, leaves no room for a plan below the best one go to
     ``ctx.barred`` (on the coarse grid: any grid is a relaxation). Returns each
-    class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`)."""
+    class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`) and
+    least reduced cost through each leg."""
     walks = _walks(ctx, datas, GRID_STEPS[0])
     if rounds.duals is None or walks is None or ctx.gap_closed:
         return []
-    pi, mu, least = rounds.duals
-    room = ctx.value_s - rounds.best
+    pi, mu, _ = rounds.duals
     budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())
-    legs = [np.zeros((d.size, d.size), dtype=bool) for d in datas]
     out = []
     for c, w in walks:
         duals = pi[datas[c].tasks]
         ahead = w.ahead(duals, float(mu[c]), rounds.weight, budget)
         through = w.leg_least(duals, float(mu[c]), rounds.weight, ahead, budget)
-        legs[c] = datas[c].leg_ok & (through > room + min(0.0, least[c])
-                                     + BAR_SLACK * max(1.0, ctx.value_s))
-        out.append((c, w, ahead))
-    ctx.barred = BarredLegs(ctx.value_s, tuple(legs))
+        out.append(Bounded(c, w, ahead, through))
+    legs = tuple(_barred(datas[b.c], b, _threshold(ctx.value_s, rounds, b.c)) for b in out)
+    ctx.barred = BarredLegs(ctx.value_s, legs)
     barred, flown = sum(int(b.sum()) for b in legs), sum(int(d.leg_ok.sum()) for d in datas)
     ctx.stats["barred_legs"] = barred
     ctx.note(f"timed route bound: {barred} of {flown} legs barred by reduced cost")
     return out
 
 
+@dataclass(frozen=True)
+class Bounded:
+    """One class's coarse walks at the best bound's duals: the least reduced cost from
+    each grid time home (``ahead``) and through each leg (``through``)."""
+
+    c: int
+    walks: CapWalks
+    ahead: NDArray[np.float64]
+    through: NDArray[np.float64]
+
+
+def _threshold(below_s: float, rounds: TimedRounds, c: int) -> float:
+    """The reduced cost above which no route of class c is in a plan with a mean below
+    ``below_s`` (plus :data:`BAR_SLACK`, against the float noise of the sums)."""
+    assert rounds.duals is not None
+    return (below_s - rounds.best + min(0.0, rounds.duals[2][c])
+            + BAR_SLACK * max(1.0, below_s))
+
+
+def _barred(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.bool_]:
+    """The class's legs whose least reduced cost is above ``threshold``."""
+    return data.leg_ok & (bounded.through > threshold)
+
+
+def enumeration_targets(bound_s: float, value_s: float) -> list[float]:
+    """The plan values below which :func:`enumerate_better` tries to prove or bound in
+    turn: the gap's first :data:`TARGET_STEPS` fractions, doubling, then the best plan's
+    value itself."""
+    room = value_s - bound_s
+    return [bound_s + room * 2.0 ** -k for k in range(TARGET_STEPS, 0, -1)] + [value_s]
+
+
 def enumerate_better(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
-                     rounds: TimedRounds,
-                     bounded: list[tuple[int, CapWalks, NDArray[np.float64]]]) -> bool:
-    """The proof by enumeration: every elementary route that keeps its limits and
-    leaves room for a plan below the best one (by its reduced cost at the best
-    bound's duals), over the legs not barred, pruned by the grid's completion bounds;
-    then the integer master over them and the best plan's routes. Returns whether it
-    proved the best plan optimal (the bound is then raised to its value)."""
-    if rounds.duals is None or ctx.barred is None or not bounded or ctx.gap_closed:
+                     rounds: TimedRounds, bounded: list[Bounded]) -> bool:
+    """The proof by enumeration, below each of :func:`enumeration_targets` in turn
+    (:func:`enumerate_below`), until one proves the best plan optimal (returns True) or
+    the enumeration stops at its limits (False)."""
+    if rounds.duals is None or not bounded or ctx.gap_closed:
         return False
-    pi, mu, least = rounds.duals
-    room = ctx.value_s - rounds.best
+    for below_s in enumeration_targets(rounds.best, ctx.value_s):
+        below_s = min(below_s, ctx.value_s)  # a plan found on the way lowers it
+        proof = enumerate_below(ctx, classes, datas, rounds, bounded, below_s)
+        if proof is None:
+            return False
+        if proof:
+            return True
+    return False
+
+
+def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
+                    rounds: TimedRounds, bounded: list[Bounded], below_s: float
+                    ) -> bool | None:
+    """Every elementary route that keeps its limits and leaves room, by its reduced
+    cost at the best bound's duals, for a plan with a mean below ``below_s``, over the
+    legs its reduced cost does not bar, pruned by the grid's completion bounds; then
+    the integer master over them and the best plan's routes. Every plan below
+    ``below_s`` flies only these routes, so the master's bound, capped at ``below_s``,
+    is a bound, and a master's optimum at most ``below_s`` is the optimum. Returns
+    whether it proved the best plan optimal (None: the enumeration stopped)."""
+    assert rounds.duals is not None
+    pi, mu, _ = rounds.duals
     budget = ctx.budget.share(ENUMERATION_TIME_SHARE * ctx.budget.left_s())
     columns: list[tuple[int, Route]] = []
     try:
-        for c, w, ahead in bounded:
-            data = dataclasses.replace(datas[c], leg_ok=datas[c].leg_ok & ~ctx.barred.legs[c])
-            query = PricingQuery(pi[data.tasks], float(mu[c]), rounds.weight,
-                                 threshold=room + min(0.0, least[c])
-                                 + BAR_SLACK * max(1.0, ctx.value_s))
-            labels = Labeling(data, c, query, same_set_only=True,
-                              max_labels=ENUMERATION_LABELS, budget=budget, ng=w.ng,
-                              time_bounds=(ahead, w.step_s))
-            columns.extend((c, route) for _, route in labels.run())
+        for b in bounded:
+            threshold = _threshold(below_s, rounds, b.c)
+            data = dataclasses.replace(datas[b.c], leg_ok=_usable(datas[b.c], b, threshold))
+            query = PricingQuery(pi[data.tasks], float(mu[b.c]), rounds.weight,
+                                 threshold=threshold)
+            labels = Labeling(data, b.c, query, same_set_only=True,
+                              max_labels=ENUMERATION_LABELS, budget=budget, ng=b.walks.ng,
+                              time_bounds=(b.ahead, b.walks.step_s))
+            columns.extend((b.c, route) for _, route in labels.run())
             if len(columns) > ENUMERATION_COLUMNS:
                 raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes")
     except (LabelLimit, TimeUp) as exc:
-        ctx.note(f"timed route enumeration stopped: {exc}")
-        return False
+        ctx.note(f"timed route enumeration below {below_s:.6f} stopped: {exc}")
+        return None
     ctx.stats["timed_enumerated"] = len(columns)
-    return _integer_master(ctx, classes, datas, columns)
+    return _integer_master(ctx, classes, datas, columns, below_s)
+
+
+def _usable(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.bool_]:
+    """The class's legs a route within ``threshold`` may fly."""
+    return data.leg_ok & ~_barred(data, bounded, threshold)
 
 
 def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
-                    columns: list[tuple[int, Route]]) -> bool:
+                    columns: list[tuple[int, Route]], below_s: float) -> bool:
     """The integer master over the enumerated routes and the best plan's; its plan is
-    offered, and an optimal master proves the best plan optimal."""
+    offered, and an optimal master at most ``below_s`` proves the best plan optimal."""
     slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(classes)]
     incumbent: list[tuple[int, Route]] = []
     for c, uavs in enumerate(classes):
@@ -285,18 +341,19 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
         incumbent.extend((c, route_of(datas[c], c, [local[j] for j in ctx.routes[i]]))
                          for i in uavs if ctx.routes is not None and ctx.routes[i])
     merged, warm = with_incumbent(columns, incumbent)
-    n, m, below_s = ctx.instance.n, ctx.instance.m, ctx.value_s
+    n, m = ctx.instance.n, ctx.instance.m
     budget = ctx.budget.share(MASTER_TIME_SHARE * ctx.budget.left_s())
     solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, budget,
                             presolve_rules_off=MASTER_PRESOLVE_RULES_OFF)
-    # Every plan below the one it started from flies only enumerated routes: the
-    # master's bound holds for them, and an optimal master found the best of them.
+    # Every plan below below_s flies only enumerated routes: the master's bound holds
+    # for them, and an optimal master found the best of them.
     if solution.status.bound is not None:
         ctx.raise_bound(min(solution.status.bound, below_s), "timed route master")
     if solution.chosen is not None:
         ctx.offer(plan_of_columns(classes, m, merged, solution.chosen),
                   "timed route enumeration")
-    if not solution.status.optimal or solution.chosen is None:
+    if (not solution.status.optimal or solution.chosen is None
+            or ctx.value_s > below_s * (1.0 + BAR_SLACK)):
         return False
     ctx.raise_bound(ctx.value_s, "timed route enumeration")
     return True
