@@ -15,12 +15,12 @@ from hypothesis import strategies as st
 from mdcopt.instance import Instance
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
+from mdcopt.models.routes import time_bound
 from mdcopt.models.routes.time_bound import (
     bar_legs,
     deadlines_bind,
     enumerate_below,
     enumerate_better,
-    enumeration_targets,
     route_time_bound,
     timed_bound,
     timed_rounds,
@@ -250,16 +250,34 @@ def test_enumeration_below_a_target_bounds_or_proves():
         if rounds.best >= optimum * (1 - 1e-6):
             continue
         low = (rounds.best + optimum) / 2
-        assert enumerate_below(ctx, classes, datas, rounds, bounded, low) is False
+        assert enumerate_below(ctx, classes, datas, rounds, bounded, low) == "raised"
         assert ctx.bound_s <= low * (1 + 1e-9)
         raised += ctx.bound_s >= low * (1 - 1e-9)
         high = (optimum + ctx.value_s) / 2
-        assert enumerate_below(ctx, classes, datas, rounds, bounded, high) is True
+        assert enumerate_below(ctx, classes, datas, rounds, bounded, high) == "proven"
         assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
         proven += 1
     assert raised >= 3 and proven >= 3
 
 
-def test_enumeration_targets_double_up_to_the_best_plan():
-    targets = enumeration_targets(100.0, 116.0)
-    assert targets == [101.0, 102.0, 104.0, 108.0, 116.0]
+
+def test_enumeration_stopped_at_its_limit_still_raises_the_bound(monkeypatch):
+    # With a label limit too small for the whole gap, the climb stops short of a proof
+    # but keeps the targets it reached: the bound rises, never past the optimum.
+    raised = 0
+    for kind, seed in _cases():
+        optimum, _ = _truth(kind, seed)
+        ctx = _worse_start(kind, seed, optimum)
+        if ctx is None:
+            continue
+        classes = uav_classes(ctx.instance)
+        datas = [class_data(ctx.instance, c) for c in classes]
+        rounds = timed_rounds(ctx, classes, datas)
+        bounded = bar_legs(ctx, datas, rounds)
+        monkeypatch.setattr(time_bound, "ENUMERATION_LABELS", 10)
+        before = ctx.bound_s
+        enumerate_better(ctx, classes, datas, rounds, bounded)
+        monkeypatch.undo()
+        assert ctx.bound_s <= optimum * (1 + 1e-9)
+        raised += ctx.bound_s > before and not ctx.gap_closed
+    assert raised >= 2

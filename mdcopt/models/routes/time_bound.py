@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -84,9 +85,12 @@ BAR_SLACK = 1e-7
 """A leg is barred only when its walks' least reduced cost exceeds the room by this
 (relative to the best plan): far above the float noise of the DP's sums."""
 
-TARGET_STEPS = 4
-"""Fractions of the gap the enumeration tries before the whole gap: 1/16, 1/8, 1/4,
-1/2 (:func:`enumeration_targets`)."""
+FIRST_SHARE = 1.0 / 16.0
+"""Share of the gap below which the enumeration tries first (:func:`enumerate_better`):
+the routes it needs grow steeply with the room, so it climbs to the whole gap."""
+
+MAX_STOPS = 3
+"""Times the enumeration may stop at its limits before the models get the time left."""
 
 PLAN_TIME_S = 10.0
 """Time of the integer cover over the walks at the end, at most, s."""
@@ -267,41 +271,52 @@ def _barred(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.b
     return data.leg_ok & (bounded.through > threshold)
 
 
-def enumeration_targets(bound_s: float, value_s: float) -> list[float]:
-    """The plan values below which :func:`enumerate_better` tries to prove or bound in
-    turn: the gap's first :data:`TARGET_STEPS` fractions, doubling, then the best plan's
-    value itself."""
-    room = value_s - bound_s
-    return [bound_s + room * 2.0 ** -k for k in range(TARGET_STEPS, 0, -1)] + [value_s]
-
-
 def enumerate_better(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
                      rounds: TimedRounds, bounded: list[Bounded]) -> bool:
-    """The proof by enumeration, below each of :func:`enumeration_targets` in turn
-    (:func:`enumerate_below`), until one proves the best plan optimal (returns True) or
-    the enumeration stops at its limits (False)."""
+    """The proof by enumeration, below a share of the gap at a time
+    (:func:`enumerate_below`): from :data:`FIRST_SHARE`, doubling while each raises
+    the bound to its target, halving the step when the enumeration stops at its limits
+    (at most :data:`MAX_STOPS` times), until one proves the best plan optimal (returns
+    True) or the master stops at its share of the time (False)."""
     if rounds.duals is None or not bounded or ctx.gap_closed:
         return False
-    for below_s in enumeration_targets(rounds.best, ctx.value_s):
-        below_s = min(below_s, ctx.value_s)  # a plan found on the way lowers it
-        proof = enumerate_below(ctx, classes, datas, rounds, bounded, below_s)
-        if proof is None:
-            return False
-        if proof:
+    done, share, stops = 0.0, FIRST_SHARE, 0
+    while stops <= MAX_STOPS and share > done:
+        below_s = rounds.best + share * (ctx.value_s - rounds.best)
+        outcome = enumerate_below(ctx, classes, datas, rounds, bounded, below_s)
+        if outcome == "proven":
             return True
+        if outcome == "master stopped":
+            return False
+        if outcome == "raised":
+            done, share = share, min(1.0, 2.0 * share)
+        else:
+            stops += 1
+            share = (done + share) / 2.0
     return False
+
+
+Enumerated = Literal["proven", "raised", "enumeration stopped", "master stopped"]
 
 
 def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
                     rounds: TimedRounds, bounded: list[Bounded], below_s: float
-                    ) -> bool | None:
+                    ) -> Enumerated:
     """Every elementary route that keeps its limits and leaves room, by its reduced
     cost at the best bound's duals, for a plan with a mean below ``below_s``, over the
     legs its reduced cost does not bar, pruned by the grid's completion bounds; then
     the integer master over them and the best plan's routes. Every plan below
     ``below_s`` flies only these routes, so the master's bound, capped at ``below_s``,
-    is a bound, and a master's optimum at most ``below_s`` is the optimum. Returns
-    whether it proved the best plan optimal (None: the enumeration stopped)."""
+    is a bound, and a master's optimum at most ``below_s`` is the optimum.
+
+    Returns
+    -------
+    str
+        ``"proven"`` (the best plan is optimal), ``"raised"`` (no plan below
+        ``below_s``: the bound is raised to it), ``"enumeration stopped"`` (at its
+        label, route or time limit) or ``"master stopped"`` (at its time share; its
+        bound, capped at ``below_s``, is raised).
+    """
     assert rounds.duals is not None
     pi, mu, _ = rounds.duals
     budget = ctx.budget.share(ENUMERATION_TIME_SHARE * ctx.budget.left_s())
@@ -320,9 +335,11 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
                 raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes")
     except (LabelLimit, TimeUp) as exc:
         ctx.note(f"timed route enumeration below {below_s:.6f} stopped: {exc}")
-        return None
+        return "enumeration stopped"
     ctx.stats["timed_enumerated"] = len(columns)
-    return _integer_master(ctx, classes, datas, columns, below_s)
+    outcome = _integer_master(ctx, classes, datas, columns, below_s)
+    ctx.note(f"timed route enumeration below {below_s:.6f}: {len(columns)} routes, {outcome}")
+    return outcome
 
 
 def _usable(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.bool_]:
@@ -331,9 +348,10 @@ def _usable(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.b
 
 
 def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
-                    columns: list[tuple[int, Route]], below_s: float) -> bool:
+                    columns: list[tuple[int, Route]], below_s: float) -> Enumerated:
     """The integer master over the enumerated routes and the best plan's; its plan is
-    offered, and an optimal master at most ``below_s`` proves the best plan optimal."""
+    offered, and an optimal master at most ``below_s`` proves the best plan optimal
+    (see :func:`enumerate_below`)."""
     slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(classes)]
     incumbent: list[tuple[int, Route]] = []
     for c, uavs in enumerate(classes):
@@ -352,11 +370,12 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     if solution.chosen is not None:
         ctx.offer(plan_of_columns(classes, m, merged, solution.chosen),
                   "timed route enumeration")
-    if (not solution.status.optimal or solution.chosen is None
-            or ctx.value_s > below_s * (1.0 + BAR_SLACK)):
-        return False
+    if not solution.status.optimal or solution.chosen is None:
+        return "master stopped"
+    if ctx.value_s > below_s * (1.0 + BAR_SLACK):
+        return "raised"
     ctx.raise_bound(ctx.value_s, "timed route enumeration")
-    return True
+    return "proven"
 
 
 def _walks(ctx: SolveContext, datas: list[ClassData], steps: int
