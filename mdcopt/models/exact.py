@@ -207,13 +207,16 @@ def _incumbent(ctx: SolveContext) -> None:
 
 def _route_bounds(ctx: SolveContext) -> None:
     """Bounds from route LPs over grid walks: for ``makespan``, the cap covers
-    (:mod:`mdcopt.models.routes.cap_cover`); for ``avg`` where the deadlines bind, the
-    timed route bound (:mod:`mdcopt.models.routes.time_bound`)."""
+    (:mod:`mdcopt.models.routes.cap_cover`), then the caps above them settled by
+    enumeration (:mod:`mdcopt.models.routes.cap_enumeration`); for ``avg`` where the
+    deadlines bind, the timed route bound (:mod:`mdcopt.models.routes.time_bound`)."""
     from mdcopt.models.routes.cap_cover import route_cap_probes
+    from mdcopt.models.routes.cap_enumeration import route_cap_enumeration
     from mdcopt.models.routes.time_bound import route_time_bound
 
     with contextlib.suppress(TimeUp):
         route_cap_probes(ctx)
+        route_cap_enumeration(ctx)
         route_time_bound(ctx)
 
 

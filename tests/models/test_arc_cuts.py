@@ -34,6 +34,7 @@ from mdcopt.models.arcs.model import (
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import ImprovingSolutions, exact_highs
+from mdcopt.models.routes import cap_enumeration
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -56,6 +57,13 @@ def shared_depot(seed: int) -> Instance:
     return make_instance(uavs, tasks, coverage_radius_m=2000.0, comm_radius_m=2000.0,
                          name=f"shared-{seed}")
 
+
+
+@pytest.fixture(autouse=True)
+def _arc_model_alone(monkeypatch):
+    # These tests are about the arc model: the cap enumeration, which proves these
+    # small makespan instances before it runs, has its own (test_cap_enumeration).
+    monkeypatch.setattr(cap_enumeration, "route_cap_enumeration", lambda ctx: False)
 
 def _check(instance: Instance, objective: str) -> None:
     check_against_brute_force(instance, objective, model="arcs")

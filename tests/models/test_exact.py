@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -168,7 +169,11 @@ def test_highs_receives_the_warm_start(tmp_path):
     opt.config.load_solution = False
     opt.config.logfile = str(tmp_path / "highs.log")
     opt.solve(model)
-    assert "MIP start solution is feasible" in (tmp_path / "highs.log").read_text()
+    log = (tmp_path / "highs.log").read_text()
+    # HiGHS 1.16.0 says "MIP start solution is feasible"; 1.16.1 "Assessing feasibility
+    # of MIP solution using ... tolerances of 1e-06: feasible".
+    assert re.search(r"MIP start solution is feasible|Assessing feasibility of MIP "
+                     r"solution[^\n]*: feasible", log), log
 
 
 def test_compact_model_components_are_named_after_the_paper():

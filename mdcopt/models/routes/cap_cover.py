@@ -136,12 +136,11 @@ def route_cap_probes(ctx: SolveContext) -> int:
         return 0
     classes = uav_classes(ctx.instance)
     datas = [class_data(ctx.instance, c, ctx.shortened) for c in classes]
-    least = min(least_leg_s(d) for d in datas)
     budget = ctx.budget.share(PROBE_TIME_SHARE * ctx.budget.left_s())
     probes = 0
     try:
         for steps, ng_size in GRID_STAGES:
-            cover = _cover(ctx, classes, datas, steps, ng_size, least)
+            cover = cover_of(ctx, classes, datas, steps, ng_size)
             if cover is None:
                 ctx.note("cap covers: a leg too short for a grid within memory; none run")
                 break
@@ -155,13 +154,14 @@ def route_cap_probes(ctx: SolveContext) -> int:
     return probes
 
 
-def _cover(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData], steps: int,
-           ng_size: int, least_s: float) -> CapCover | None:
+def cover_of(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
+             steps: int, ng_size: int) -> CapCover | None:
     """The cover of one grid stage: ``steps`` steps over the best plan's makespan, fewer
     where the classes' DPs would hold more than :data:`MAX_GRID_CELLS` states together,
     and a step no longer than the shortest leg (None where that breaks the memory cap)."""
     cells = sum(d.size * (1 << min(ng_size, d.size)) for d in datas)
     fewest_s = ctx.value_s * cells / MAX_GRID_CELLS
+    least_s = min(least_leg_s(d) for d in datas if d.size)
     if not least_s >= fewest_s:
         return None
     step_s = min(least_s, max(ctx.value_s / steps, fewest_s))

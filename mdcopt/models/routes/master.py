@@ -4,7 +4,9 @@ For a set R of feasible routes, each flown by a *slot* s (a class of interchange
 UAVs with m_s members, or one UAV for the makespan objective):
 
     avg:       min (1/m) sum_r c_r x_r
-    makespan:  min z,   z >= sum_{r in R_s} c_r x_r     for every slot s (one UAV each)
+    makespan:  min z,   z >= sum_{r in R_s} c_r x_r     for every slot s of one UAV,
+                        z >= c_r x_r                    for every route r of a slot of
+                                                        several (interchangeable) UAVs
     s.t.       sum_{r covers j} x_r = 1                 for every task j (eq. 15e-f)
                sum_{r in R_s} x_r <= m_s                for every slot s
                x_r in {0, 1}
@@ -165,9 +167,15 @@ def _fleet_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
 
 
 def _makespan_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
-    if not model.flown_by[s]:
+    if not model.flown_by[s] or model.fleet_size[s] > 1:
         return pyo.Constraint.Skip
     return model.z >= sum(model.cost_s[r] * model.x[r] for r in model.flown_by[s])
+
+
+def _route_makespan_rule(model: pyo.ConcreteModel, r: int) -> pyo.Expression:
+    if model.fleet_size[model.slot_of[r]] == 1:
+        return pyo.Constraint.Skip
+    return model.z >= model.cost_s[r] * model.x[r]
 
 
 def _avg_objective(model: pyo.ConcreteModel) -> pyo.Expression:
@@ -216,6 +224,7 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
             covers[j].append(r)
     model.covers = covers
     model.flown_by = flown_by
+    model.slot_of = [s for s, _ in columns]
     model.x = pyo.Var(model.R, domain=pyo.Binary, doc="route r is flown")
     model.dropped = pyo.Var(model.J, domain=pyo.Binary, doc="task j is left unserved")
     if drop_cost is None:
@@ -228,6 +237,9 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
         model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
         model.makespan_def = pyo.Constraint(model.S, rule=_makespan_rule,
                                             doc="z >= completion time of each UAV, s")
+        model.makespan_of_route = pyo.Constraint(
+            model.R, rule=_route_makespan_rule,
+            doc="z >= completion time of each route flown by a slot of several UAVs, s")
         model.objective = pyo.Objective(rule=_makespan_objective, sense=pyo.minimize,
                                         doc="makespan, s")
     else:
@@ -288,23 +300,35 @@ def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[i
         h.setOptionValue(option, setting)
     h.setOptionValue("mip_rel_gap", 0.0)
     makespan = objective == "makespan"
-    # Rows: tasks (= 1), slots' fleets (<= size), makespan rows (cost - z <= 0).
-    lower = np.concatenate([np.ones(n), np.full(k, -inf), np.full(k if makespan else 0, -inf)])
-    upper = np.concatenate([np.ones(n), [float(len(s.uavs)) for s in slots],
-                            np.zeros(k if makespan else 0)])
-    h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
-              np.array([], dtype=np.int32), np.array([]))
+    # Rows: tasks (= 1), slots' fleets (<= size), and for makespan (cost - z <= 0) one
+    # row per slot of one UAV (its routes' sum) and one per route of a larger slot.
+    several = [len(sl.uavs) > 1 for sl in slots]
+    span_row = {s: n + k + i for i, s in enumerate(s for s in range(k) if not several[s])}
     starts: list[int] = [0]
     index: list[int] = []
     value: list[float] = []
     cost: list[float] = []
+    next_row = n + k + len(span_row)
     for s, route in columns:
-        rows = [*route.tasks, n + s] + ([n + k + s] if makespan else [])
-        vals = [1.0] * (len(route.tasks) + 1) + ([route.cost_s] if makespan else [])
+        rows = [*route.tasks, n + s]
+        vals = [1.0] * (len(route.tasks) + 1)
+        if makespan:
+            if several[s]:
+                row, next_row = next_row, next_row + 1
+            else:
+                row = span_row[s]
+            rows.append(row)
+            vals.append(route.cost_s)
         index.extend(rows)
         value.extend(vals)
         starts.append(len(index))
         cost.append(0.0 if makespan else route.cost_s / m)
+    z_rows = np.arange(n + k, next_row, dtype=np.int32) if makespan else np.array([], np.int32)
+    lower = np.concatenate([np.ones(n), np.full(k + z_rows.size, -inf)])
+    upper = np.concatenate([np.ones(n), [float(len(sl.uavs)) for sl in slots],
+                            np.zeros(z_rows.size)])
+    h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
+              np.array([], dtype=np.int32), np.array([]))
     r_count = len(columns)
     h.addCols(r_count, np.array(cost), np.zeros(r_count), np.ones(r_count), len(index),
               np.array(starts[:-1], dtype=np.int32), np.array(index, dtype=np.int32),
@@ -313,8 +337,8 @@ def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[i
         h.addCols(n, np.full(n, drop_cost), np.zeros(n), np.ones(n), n,
                   np.arange(n, dtype=np.int32), np.arange(n, dtype=np.int32), np.ones(n))
     if makespan:
-        h.addCols(1, np.ones(1), np.zeros(1), np.full(1, inf), k, np.zeros(1, dtype=np.int32),
-                  np.arange(n + k, n + 2 * k, dtype=np.int32), -np.ones(k))
+        h.addCols(1, np.ones(1), np.zeros(1), np.full(1, inf), z_rows.size,
+                  np.zeros(1, dtype=np.int32), z_rows, -np.ones(z_rows.size))
     binaries = np.arange(r_count + (n if drop_cost is not None else 0), dtype=np.int32)
     h.changeColsIntegrality(binaries.size, binaries,
                             np.full(binaries.size, highspy.HighsVarType.kInteger))
