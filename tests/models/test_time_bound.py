@@ -213,10 +213,9 @@ def _worse_start(kind: str, seed: int, optimum: float) -> SolveContext | None:
     return None
 
 
-def test_enumeration_finds_and_proves_the_optimum_from_a_worse_plan():
-    # From a plan above the optimum (the integer cover of the walks left out), the
-    # enumeration over the legs not barred finds the optimum and proves it.
-    proven = 0
+def _bounded_starts():
+    """Per instance with a plan above the mean's optimum: the optimum, and the context
+    with its classes, timed LP rounds and barred legs."""
     for kind, seed in _cases():
         optimum, _ = _truth(kind, seed)
         ctx = _worse_start(kind, seed, optimum)
@@ -225,7 +224,15 @@ def test_enumeration_finds_and_proves_the_optimum_from_a_worse_plan():
         classes = uav_classes(ctx.instance)
         datas = [class_data(ctx.instance, c) for c in classes]
         rounds = timed_rounds(ctx, classes, datas)
-        if enumerate_better(ctx, classes, datas, rounds, bar_legs(ctx, datas, rounds)):
+        yield optimum, ctx, classes, datas, rounds, bar_legs(ctx, datas, rounds)
+
+
+def test_enumeration_finds_and_proves_the_optimum_from_a_worse_plan():
+    # From a plan above the optimum (the integer cover of the walks left out), the
+    # enumeration over the legs not barred finds the optimum and proves it.
+    proven = 0
+    for optimum, ctx, classes, datas, rounds, bounded in _bounded_starts():
+        if enumerate_better(ctx, classes, datas, rounds, bounded):
             proven += 1
             assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
             assert ctx.plan_source == "timed route enumeration"
@@ -238,15 +245,7 @@ def test_enumeration_below_a_target_bounds_or_proves():
     # raises the bound to the target at most; below one between the optimum and the
     # best plan, it finds the optimum and proves it.
     raised = proven = 0
-    for kind, seed in _cases():
-        optimum, _ = _truth(kind, seed)
-        ctx = _worse_start(kind, seed, optimum)
-        if ctx is None:
-            continue
-        classes = uav_classes(ctx.instance)
-        datas = [class_data(ctx.instance, c) for c in classes]
-        rounds = timed_rounds(ctx, classes, datas)
-        bounded = bar_legs(ctx, datas, rounds)
+    for optimum, ctx, classes, datas, rounds, bounded in _bounded_starts():
         if rounds.best >= optimum * (1 - 1e-6):
             continue
         low = (rounds.best + optimum) / 2
@@ -260,20 +259,11 @@ def test_enumeration_below_a_target_bounds_or_proves():
     assert raised >= 3 and proven >= 3
 
 
-
 def test_enumeration_stopped_at_its_limit_still_raises_the_bound(monkeypatch):
     # With a label limit too small for the whole gap, the climb stops short of a proof
     # but keeps the targets it reached: the bound rises, never past the optimum.
     raised = 0
-    for kind, seed in _cases():
-        optimum, _ = _truth(kind, seed)
-        ctx = _worse_start(kind, seed, optimum)
-        if ctx is None:
-            continue
-        classes = uav_classes(ctx.instance)
-        datas = [class_data(ctx.instance, c) for c in classes]
-        rounds = timed_rounds(ctx, classes, datas)
-        bounded = bar_legs(ctx, datas, rounds)
+    for optimum, ctx, classes, datas, rounds, bounded in _bounded_starts():
         monkeypatch.setattr(time_bound, "ENUMERATION_LABELS", 10)
         before = ctx.bound_s
         enumerate_better(ctx, classes, datas, rounds, bounded)
