@@ -161,7 +161,7 @@ def cover_of(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
     and a step no longer than the shortest leg (None where that breaks the memory cap)."""
     cells = sum(d.size * (1 << min(ng_size, d.size)) for d in datas)
     fewest_s = ctx.value_s * cells / MAX_GRID_CELLS
-    least_s = min(least_leg_s(d) for d in datas if d.size)
+    least_s = min((least_leg_s(d) for d in datas if d.size), default=np.inf)
     if not least_s >= fewest_s:
         return None
     step_s = min(least_s, max(ctx.value_s / steps, fewest_s))
