@@ -28,7 +28,6 @@ section 4).
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 from dataclasses import dataclass
 from typing import Literal
 
@@ -36,12 +35,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
+from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_cover import CapCover, cover_of
 from mdcopt.models.routes.cap_walks import CapWalks
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS
-from mdcopt.models.routes.labeling import Labeling, LabelLimit, PricingQuery, Route
+from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route
 from mdcopt.models.routes.master import Slot, solve_master
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns
@@ -231,13 +230,9 @@ def _enumerate(ctx: SolveContext, cover: CapCover, lp: CountLP,
             threshold = most - priced.bound + min(0.0, priced.least[c]) + TOL * most
             ahead = w.ahead(duals, mu, lp.per_s, share)
             through = w.leg_least(duals, mu, lp.per_s, ahead, share)
-            kept: ClassData = dataclasses.replace(data, leg_ok=data.leg_ok
-                                                  & ~(through > threshold))
             query = PricingQuery(duals, mu, lp.per_s, threshold=threshold, max_cost_s=cap_s)
-            labels = Labeling(kept, c, query, same_set_only=True,
-                              max_labels=ENUMERATION_LABELS, budget=share, ng=w.ng,
-                              time_bounds=(ahead, w.step_s))
-            columns.extend((c, route) for _, route in labels.run())
+            columns.extend((c, route) for route in w.enumerate(
+                c, query, ahead, through, share, ENUMERATION_LABELS))
             if len(columns) > ENUMERATION_COLUMNS:
                 raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes")
     except (LabelLimit, TimeUp) as exc:

@@ -22,6 +22,7 @@ move it can, at no more cost.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -30,6 +31,7 @@ from numpy.typing import NDArray
 
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import ClassData
+from mdcopt.models.routes.labeling import Labeling, PricingQuery, Route
 from mdcopt.models.routes.ng import NgRelaxation
 
 CHECK_EVERY_STEPS = 256
@@ -194,6 +196,20 @@ class CapWalks:
             ahead[t] = np.where((t <= self.latest)[:, None],
                                 np.minimum(home[:, None], onward), np.inf)
         return ahead
+
+    def enumerate(self, cls: int, query: PricingQuery, ahead: NDArray[np.float64],
+                  through: NDArray[np.float64], budget: TimeBudget, max_labels: int
+                  ) -> list[Route]:
+        """Every task set's cheapest elementary route within ``query.threshold`` (the
+        labeling's enumeration, :class:`Labeling` with ``same_set_only``), over the legs
+        whose least reduced cost through them (``through``, :meth:`leg_least`) is
+        within it, each label pruned by ``ahead`` (:meth:`ahead`); all at the query's
+        duals and weight. Raises :class:`LabelLimit` past ``max_labels`` labels."""
+        kept = dataclasses.replace(self.data,
+                                   leg_ok=self.data.leg_ok & ~(through > query.threshold))
+        labels = Labeling(kept, cls, query, same_set_only=True, max_labels=max_labels,
+                          budget=budget, ng=self.ng, time_bounds=(ahead, self.step_s))
+        return [route for _, route in labels.run()]
 
     def walks(self, reduced: NDArray[np.float64], limit: int, below: float
               ) -> list[list[int]]:

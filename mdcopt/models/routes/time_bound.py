@@ -26,7 +26,6 @@ proves the best plan optimal (:func:`enumerate_better`).
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -38,7 +37,7 @@ from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_class
 from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
-from mdcopt.models.routes.labeling import Labeling, LabelLimit, PricingQuery, Route, route_of
+from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
 from mdcopt.models.routes.master import Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
@@ -323,14 +322,10 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     columns: list[tuple[int, Route]] = []
     try:
         for b in bounded:
-            threshold = _threshold(below_s, rounds, b.c)
-            data = dataclasses.replace(datas[b.c], leg_ok=_usable(datas[b.c], b, threshold))
-            query = PricingQuery(pi[data.tasks], float(mu[b.c]), rounds.weight,
-                                 threshold=threshold)
-            labels = Labeling(data, b.c, query, same_set_only=True,
-                              max_labels=ENUMERATION_LABELS, budget=budget, ng=b.walks.ng,
-                              time_bounds=(b.ahead, b.walks.step_s))
-            columns.extend((b.c, route) for _, route in labels.run())
+            query = PricingQuery(pi[datas[b.c].tasks], float(mu[b.c]), rounds.weight,
+                                 threshold=_threshold(below_s, rounds, b.c))
+            columns.extend((b.c, route) for route in b.walks.enumerate(
+                b.c, query, b.ahead, b.through, budget, ENUMERATION_LABELS))
             if len(columns) > ENUMERATION_COLUMNS:
                 raise LabelLimit(f"more than {ENUMERATION_COLUMNS} routes")
     except (LabelLimit, TimeUp) as exc:
@@ -340,11 +335,6 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     outcome = _integer_master(ctx, classes, datas, columns, below_s)
     ctx.note(f"timed route enumeration below {below_s:.6f}: {len(columns)} routes, {outcome}")
     return outcome
-
-
-def _usable(data: ClassData, bounded: Bounded, threshold: float) -> NDArray[np.bool_]:
-    """The class's legs a route within ``threshold`` may fly."""
-    return data.leg_ok & ~_barred(data, bounded, threshold)
 
 
 def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
