@@ -15,9 +15,10 @@ versions). The instance maps onto the routing model as follows:
 * link radius: arcs removed with ``NextVar(i).RemoveValue(j)`` (for every vehicle) or
   forbidden per vehicle by a constraint where UAV altitudes differ.
 
-All floats become integers in :func:`_scaled` alone: transit times and energies are
-rounded up, limits down, so OR-Tools' plans are feasible in the real numbers too. The
-plan is re-scored by the evaluator; OR-Tools' own objective is never reported.
+All floats become integers in :func:`mdcopt.models.scaling.scaled` alone: transit times
+and energies are rounded up, limits down, so OR-Tools' plans are feasible in the real
+numbers too. The plan is re-scored by the evaluator; OR-Tools' own objective is never
+reported.
 """
 
 from __future__ import annotations
@@ -32,21 +33,10 @@ from mdcopt.evaluator import evaluate, no_plan_result
 from mdcopt.feasibility import plan_cap_s
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeBudget, unlimited
+from mdcopt.models.scaling import ENERGY_SCALE, TIME_SCALE, scaled
 from mdcopt.plan import Plan
 from mdcopt.result import Objective, Result
 from mdcopt.tolerances import within
-
-TIME_SCALE = 1000.0  # integer units per second
-ENERGY_SCALE = 10.0  # integer units per joule
-_BIG = 2**52
-
-
-def _scaled(value: float | np.ndarray, scale: float, up: bool) -> np.ndarray:
-    """The one float-to-integer conversion: ceil for costs, floor for limits."""
-    x = np.asarray(value, dtype=float) * scale
-    x = np.where(np.isfinite(x), x, _BIG)
-    out = np.ceil(x - 1e-9) if up else np.floor(x + 1e-9)
-    return np.minimum(out, _BIG).astype(np.int64)
 
 
 def incumbent_budget_s(n: int, time_limit_s: float, objective: Objective = "avg") -> float:
@@ -115,25 +105,25 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
 
     time_cb, energy_cb = [], []
     for i in range(m):
-        leg_time = _scaled(dist / instance.speed_mps[i] + tran[:, None], TIME_SCALE, up=True)
-        leg_energy = _scaled(dist * instance.fly_energy_per_m_j[i]
+        leg_time = scaled(dist / instance.speed_mps[i] + tran[:, None], TIME_SCALE, up=True)
+        leg_energy = scaled(dist * instance.fly_energy_per_m_j[i]
                              + instance.hover_power_w * tran[:, None], ENERGY_SCALE, up=True)
 
         time_cb.append(_register(routing, manager, leg_time))
         energy_cb.append(_register(routing, manager, leg_energy))
         routing.SetArcCostEvaluatorOfVehicle(time_cb[i], i)
 
-    horizon = int(_scaled(plan_cap_s(instance) + 1.0, TIME_SCALE, True))
+    horizon = int(scaled(plan_cap_s(instance) + 1.0, TIME_SCALE, True))
     routing.AddDimensionWithVehicleTransits(time_cb, 0, horizon, True, "time")
     time_dim = routing.GetDimensionOrDie("time")
     if objective == "makespan":
         time_dim.SetGlobalSpanCostCoefficient(100)
     for j in range(n):
         if math.isfinite(instance.deadline_s[j]):
-            latest = _scaled(instance.deadline_s[j] - instance.transmission_s[j], TIME_SCALE, False)
+            latest = scaled(instance.deadline_s[j] - instance.transmission_s[j], TIME_SCALE, False)
             time_dim.CumulVar(manager.NodeToIndex(j)).SetMax(max(int(latest), 0))
     if np.isfinite(instance.battery_j).any():
-        capacity = [int(c) for c in _scaled(instance.battery_j, ENERGY_SCALE, up=False)]
+        capacity = [int(c) for c in scaled(instance.battery_j, ENERGY_SCALE, up=False)]
         routing.AddDimensionWithVehicleTransitAndCapacity(energy_cb, 0, capacity, True, "energy")
 
     ii, jj = np.arange(m)[:, None], np.arange(n)[None, :]

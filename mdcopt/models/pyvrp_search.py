@@ -1,0 +1,182 @@
+"""PyVRP: plans for the mean (eq. 15), as the exact solver's incumbent and as a method.
+
+This is the only module of mdcopt that imports pyvrp. PyVRP's hybrid genetic search
+minimises a sum of route costs, so it serves the objective ``avg`` (the sum of the
+UAVs' completion times over m) and no other. The instance maps onto its model:
+
+* one depot per UAV class (:func:`mdcopt.models.classes.uav_classes`), at the class's
+  take-off point, and one vehicle type per class with ``|c|`` vehicles starting and
+  ending there;
+* the tasks are the clients: the service duration is the transmission time and the
+  latest start ``tw_late`` is the deadline minus it;
+* each class has a profile with the legs it may fly (coverage and link radius, as
+  :func:`mdcopt.models.classes.class_data` has them): the duration is the flight
+  time, the distance the energy with the hover at the leg's head, and the vehicle
+  type's ``max_distance`` is the battery. A leg a class may not fly is left out: it
+  costs PyVRP's missing value, set to :func:`_ceiling`, more energy than any route of
+  the instance uses and than any battery (the ``max_distance`` of a class without a
+  battery limit is just below it). PyVRP's own missing value (2^44) overflows its
+  penalties: its search then never ends;
+* the cost of a route is its duration (``unit_duration_cost = 1``, distance free),
+  which is its completion time: no task has an earliest time, so no UAV waits.
+
+Every float becomes an integer in :func:`mdcopt.models.scaling.scaled` alone (costs
+rounded up, limits down), so PyVRP's feasible plans are feasible in the real numbers
+too. The plan is re-scored by the evaluator; PyVRP's own cost is never reported.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pyvrp
+from pyvrp import Location, Profile
+
+from mdcopt.errors import OptionError
+from mdcopt.evaluator import evaluate, no_plan_result
+from mdcopt.instance import Instance
+from mdcopt.models.budget import TimeBudget
+from mdcopt.models.classes import ClassData, class_data, uav_classes
+from mdcopt.models.scaling import ENERGY_SCALE, TIME_SCALE, scaled
+from mdcopt.plan import Plan
+from mdcopt.result import Objective, Result
+
+
+@dataclasses.dataclass(frozen=True)
+class PyvrpData:
+    """The PyVRP problem of an instance, and which UAVs each vehicle type stands for."""
+
+    data: pyvrp.ProblemData
+    classes: list[list[int]]
+
+
+def pyvrp_data(instance: Instance) -> PyvrpData:
+    """The instance as a PyVRP problem (see the module)."""
+    model = pyvrp.Model()
+    classes = uav_classes(instance)
+    datas = [class_data(instance, c) for c in classes]
+    ceiling = _ceiling(datas)
+    # PyVRP takes the legs edge by edge: its coordinates only shape its neighbourhoods.
+    homes = [model.add_location(instance.uavs[c[0]].x, instance.uavs[c[0]].y) for c in classes]
+    depots = [model.add_depot(home) for home in homes]
+    places = [model.add_location(x, y) for x, y in instance.task_xy.tolist()]
+    latest = scaled(instance.deadline_s - instance.transmission_s, TIME_SCALE, up=False)
+    service = scaled(instance.transmission_s, TIME_SCALE, up=True)
+    for j, place in enumerate(places):
+        model.add_client(place, service_duration=int(service[j]), tw_late=int(max(latest[j], 0)))
+    for uavs, data, home, depot in zip(classes, datas, homes, depots, strict=True):
+        profile = model.add_profile()
+        battery = (int(scaled(data.battery_j, ENERGY_SCALE, up=False))
+                   if data.powered else ceiling - 1)
+        model.add_vehicle_type(len(uavs), start_depot=depot, end_depot=depot,
+                               max_distance=min(battery, ceiling - 1), unit_distance_cost=0,
+                               unit_duration_cost=1, profile=profile)
+        _add_legs(model, profile, data, home, places)
+    return PyvrpData(model.data(missing_value=ceiling), classes)
+
+
+def _ceiling(datas: list[ClassData]) -> int:
+    """More (scaled) energy than any route uses: the dearest way into every task and
+    the dearest way home, summed, of the dearest class; at least 2."""
+    most = 1
+    for data in datas:
+        if data.size:
+            into = np.maximum(data.out_j, np.max(data.leg_j, axis=0, initial=0.0))
+            route_j = float(into.sum() + data.back_j.max())
+            most = max(most, int(scaled(route_j, ENERGY_SCALE, up=True)) + data.size + 1)
+    return most + 1
+
+
+def _add_legs(model: pyvrp.Model, profile: Profile, data: ClassData, home: Location,
+              places: list[Location]) -> None:
+    """The legs class ``data`` may fly, in its profile."""
+    own = [places[int(t)] for t in data.tasks]
+    out_s = scaled(data.out_s, TIME_SCALE, up=True)
+    out_j = scaled(data.out_j, ENERGY_SCALE, up=True)
+    back_s = scaled(data.back_s, TIME_SCALE, up=True)
+    back_j = scaled(data.back_j, ENERGY_SCALE, up=True)
+    leg_s = scaled(data.leg_s, TIME_SCALE, up=True)
+    leg_j = scaled(data.leg_j, ENERGY_SCALE, up=True)
+    model.add_edge(home, home, 0, 0, profile=profile)
+    for b, place in enumerate(own):
+        if data.out_ok[b]:
+            model.add_edge(home, place, int(out_j[b]), int(out_s[b]), profile=profile)
+        model.add_edge(place, home, int(back_j[b]), int(back_s[b]), profile=profile)
+    for a, b in zip(*np.nonzero(data.leg_ok), strict=True):
+        model.add_edge(own[a], own[b], int(leg_j[a, b]), int(leg_s[a, b]), profile=profile)
+
+
+@dataclasses.dataclass
+class _BudgetStop:
+    """PyVRP's stopping criterion: the budget is used up, or the user interrupted."""
+
+    budget: TimeBudget
+
+    def __call__(self, best_cost: float) -> bool:
+        del best_cost
+        return self.budget.expired
+
+
+def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]] | None = None,
+                 seed: int = 0) -> list[list[int]] | None:
+    """Routes (task indices per UAV) of PyVRP's best feasible plan within ``budget``
+    (warm-started from ``initial``, a plan that serves every task), or ``None``.
+
+    The objective is ``avg`` (see the module)."""
+    n, m = instance.n, instance.m
+    if n == 0:
+        return [[] for _ in range(m)]
+    problem = pyvrp_data(instance)
+    start = None if initial is None else _solution(problem, instance, initial)
+    result = pyvrp.solve(problem.data, _BudgetStop(budget), seed=seed, collect_stats=False,
+                         initial_solution=start)
+    if not result.is_feasible():
+        return None
+    routes: list[list[int]] = [[] for _ in range(m)]
+    free = [list(c) for c in problem.classes]  # the UAVs of each vehicle type not yet flown
+    for route in result.best.routes():
+        routes[free[route.vehicle_type()].pop(0)] = [a.idx for a in route if a.is_client()]
+    return routes
+
+
+def _solution(problem: PyvrpData, instance: Instance, plan: list[list[int]]
+              ) -> pyvrp.Solution | None:
+    """A plan (task indices per UAV) as PyVRP's solution; None if it leaves a task out."""
+    if sum(map(len, plan)) != instance.n:
+        return None
+    routes = [pyvrp.Route(problem.data, plan[i], k)
+              for k, uavs in enumerate(problem.classes) for i in uavs if plan[i]]
+    return pyvrp.Solution(problem.data, routes)
+
+
+def solve_pyvrp(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
+                allow_drop: bool = False, seed: int = 0) -> Result:
+    """PyVRP's hybrid genetic search alone for ``time_limit_s``, from SC-MDC-TA-strict's
+    plan where it serves every task; its plan scored by the evaluator. Its plans carry
+    no bound: the status is at best ``feasible``.
+
+    Raises
+    ------
+    OptionError
+        For the objective ``makespan`` or ``allow_drop``: PyVRP minimises a sum of
+        route costs and serves every task here.
+    """
+    if objective != "avg":
+        raise OptionError("PyVRP minimises a sum of route costs: use 'avg' (or the "
+                          "method 'ortools' for 'makespan')", "objective")
+    if allow_drop:
+        raise OptionError("the PyVRP method serves every task; use 'ortools' or 'exact' "
+                          "to drop tasks", "allow_drop")
+    from mdcopt.models.routing import heuristic_start
+
+    budget = TimeBudget(time_limit_s)
+    routes = pyvrp_routes(instance, budget, heuristic_start(instance), seed)
+    runtime = budget.elapsed_s()
+    if routes is None:
+        return no_plan_result(instance, objective=objective, method="pyvrp",
+                              status="no_solution", runtime_s=runtime,
+                              message="PyVRP found no feasible plan in the time limit")
+    result = evaluate(instance, Plan.from_indices(instance, routes), objective=objective,
+                      method="pyvrp")
+    return dataclasses.replace(result, runtime_s=runtime)
