@@ -347,7 +347,7 @@ def _solve_options(args: argparse.Namespace, method: str) -> dict[str, object]:
             options["time_limit_s"] = args.time_limit
         options["allow_drop"] = args.allow_drop
     elif args.time_limit is not None or args.allow_drop:
-        raise InputError(f"applies to exact and ortools, not {method}",
+        raise InputError(f"applies to exact, ortools and pyvrp, not {method}",
                          "--time-limit" if args.time_limit is not None else "--allow-drop",
                          "solve")
     if args.timing is not None:

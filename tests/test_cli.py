@@ -164,3 +164,13 @@ def test_verbose_prints_progress_lines_on_stderr(capsys):
 def test_verbose_is_for_the_exact_solver_only(capsys):
     assert main(["solve", str(EXAMPLE), "--method", "cd-mdc-ta", "-v"]) == 2
     assert "--verbose" in capsys.readouterr().err
+
+
+def test_solve_pyvrp_json_and_its_refusals(capsys):
+    golden = str(DATA / "golden_1.json")
+    assert main(["solve", golden, "--method", "pyvrp", "--json", "--time-limit", "0.5"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["method"] == "pyvrp" and doc["status"] == "feasible"
+    assert main(["solve", golden, "--method", "pyvrp", "--objective", "makespan"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--objective" in err[0] and "Traceback" not in err[0]

@@ -34,7 +34,7 @@ from mdcopt.plan import Plan
 
 FAMILY_TITLES = {"hover": "Hover time", "takeoff": "Take-off positions",
                  "distribution": "Task distributions", "uavs": "UAV numbers"}
-METHOD_ORDER = ("sc-mdc-ta", "sc-mdc-ta-strict", "cd-mdc-ta", "ortools", "exact")
+METHOD_ORDER = ("sc-mdc-ta", "sc-mdc-ta-strict", "cd-mdc-ta", "ortools", "pyvrp", "exact")
 
 
 def load(path: Path) -> pd.DataFrame:

@@ -28,10 +28,12 @@ too. The plan is re-scored by the evaluator; PyVRP's own cost is never reported.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pyvrp
 from pyvrp import Location, Profile
+from pyvrp.exceptions import PenaltyBoundWarning
 
 from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate, no_plan_result
@@ -129,8 +131,12 @@ def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]
         return [[] for _ in range(m)]
     problem = pyvrp_data(instance)
     start = None if initial is None else _solution(problem, instance, initial)
-    result = pyvrp.solve(problem.data, _BudgetStop(budget), seed=seed, collect_stats=False,
-                         initial_solution=start)
+    with warnings.catch_warnings():
+        # Its penalties at their cap only say that no feasible plan was found yet: the
+        # result below says so too.
+        warnings.simplefilter("ignore", PenaltyBoundWarning)
+        result = pyvrp.solve(problem.data, _BudgetStop(budget), seed=seed,
+                             collect_stats=False, initial_solution=start)
     if not result.is_feasible():
         return None
     routes: list[list[int]] = [[] for _ in range(m)]

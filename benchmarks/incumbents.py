@@ -1,0 +1,103 @@
+"""Benchmark of the exact solver's incumbent plans: which split of its plan share finds
+the best plan for the mean.
+
+Usage: python benchmarks/incumbents.py --cells all|NAME,... --seeds 0-2 [--share-s 10]
+           [--deadline-slack LO-HI] [--tasks N]
+
+For each scenario, each split's plan (the evaluator's mean, s) within ``--share-s``
+seconds, and its % above the best of the splits:
+
+* ``ortools``: OR-Tools alone, half of the time from SC-MDC-TA-strict's plan, half from
+  its own first solution (``mdcopt.models.routing.ortools_searches``);
+* ``half``: PyVRP from SC-MDC-TA-strict's plan for half of the time, then OR-Tools as
+  above for the other half (what ``solve_exact`` does);
+* ``pyvrp``: PyVRP alone, from SC-MDC-TA-strict's plan.
+
+The share of ``solve_exact`` is ``incumbent_budget_s``: 6 s at n = 50 with a 60 s
+limit, 10 s from 100 s on. SC-MDC-TA-strict's own time (about 1.5 s at n = 50) is
+outside the share, as in the solver.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from collections.abc import Callable
+
+from exact import ALL_CELLS, label_of, seeds_of
+
+from mdcopt.evaluator import evaluate
+from mdcopt.generator import generate
+from mdcopt.instance import Instance
+from mdcopt.models.budget import TimeBudget
+from mdcopt.models.pyvrp_search import pyvrp_routes
+from mdcopt.models.routing import heuristic_start, ortools_searches
+from mdcopt.plan import Plan
+
+Plans = list[list[list[int]] | None]
+Split = Callable[[Instance, TimeBudget, "list[list[int]] | None"], Plans]
+
+
+def _ortools(instance: Instance, budget: TimeBudget, start: list[list[int]] | None) -> Plans:
+    return [routes for _, routes in ortools_searches(instance, "avg", budget, start)]
+
+
+def _half(instance: Instance, budget: TimeBudget, start: list[list[int]] | None) -> Plans:
+    first = pyvrp_routes(instance, budget.share(budget.left_s() / 2), start)
+    return [first, *_ortools(instance, budget, start)]
+
+
+def _pyvrp(instance: Instance, budget: TimeBudget, start: list[list[int]] | None) -> Plans:
+    return [pyvrp_routes(instance, budget, start)]
+
+
+SPLITS: dict[str, Split] = {"ortools": _ortools, "half": _half, "pyvrp": _pyvrp}
+
+
+def best_mean(instance: Instance, plans: Plans) -> float:
+    """The best feasible plan's mean by the evaluator (inf: none serves every task)."""
+    values = [math.inf]
+    for routes in plans:
+        if routes is None:
+            continue
+        scored = evaluate(instance, Plan.from_indices(instance, routes), objective="avg")
+        if scored.feasible and not scored.unserved and scored.objective_s is not None:
+            values.append(scored.objective_s)
+    return min(values)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cells", default="all")
+    parser.add_argument("--seeds", default="0-2")
+    parser.add_argument("--share-s", type=float, default=10.0)
+    parser.add_argument("--deadline-slack", default=None)
+    parser.add_argument("--tasks", type=int, default=50)
+    args = parser.parse_args()
+    cells = ALL_CELLS if args.cells == "all" else [
+        c for c in ALL_CELLS if label_of(c) in args.cells.split(",")]
+    print(f"{'scenario':<34}" + "".join(f"{name:>22}" for name in SPLITS))
+    above: dict[str, list[float]] = {name: [] for name in SPLITS}
+    for cell in cells:
+        config = cell.config(args.tasks)
+        if args.deadline_slack is not None:
+            config = dataclasses.replace(config, deadline_slack=args.deadline_slack)
+        for seed in seeds_of(args.seeds):
+            instance = generate(seed, config)
+            start = heuristic_start(instance)
+            values = {name: best_mean(instance, split(instance, TimeBudget(args.share_s), start))
+                      for name, split in SPLITS.items()}
+            best = min(values.values())
+            cells_text = ""
+            for name, value in values.items():
+                pct = 100 * (value - best) / best if math.isfinite(value) else math.inf
+                above[name].append(pct)
+                cells_text += f"{value:>13.6f} {pct:6.3f}%"
+            print(f"{label_of(cell) + f' s{seed}':<34}{cells_text}", flush=True)
+    print(f"{'mean % above the best':<34}" + "".join(
+        f"{sum(v) / len(v):>21.3f}%" for v in above.values()))
+
+
+if __name__ == "__main__":
+    main()
