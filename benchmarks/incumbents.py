@@ -10,12 +10,14 @@ seconds, and its % above the best of the splits:
 * ``ortools``: OR-Tools alone, half of the time from SC-MDC-TA-strict's plan, half from
   its own first solution (``mdcopt.models.routing.ortools_searches``);
 * ``half``: PyVRP from SC-MDC-TA-strict's plan for half of the time, then OR-Tools as
-  above for the other half (what ``solve_exact`` does);
+  above for the other half;
 * ``pyvrp``: PyVRP alone, from SC-MDC-TA-strict's plan.
 
-The share of ``solve_exact`` is ``incumbent_budget_s``: 6 s at n = 50 with a 60 s
-limit, 10 s from 100 s on. SC-MDC-TA-strict's own time (about 1.5 s at n = 50) is
-outside the share, as in the solver.
+``solve_exact`` runs OR-Tools for ``incumbent_budget_s`` (6 s at n = 50 with a 60 s
+limit, 10 s from 100 s on), then PyVRP for ``pyvrp_budget_s`` (none at 60 s, 10 s from
+200 s on): the better of ``ortools`` and ``pyvrp`` at 10 s is its plan at 600 s.
+SC-MDC-TA-strict's own time (about 1.5 s at n = 50) is outside the share, as in the
+solver.
 """
 
 from __future__ import annotations

@@ -8,8 +8,8 @@ bound any of them reached (``paper/exact.md`` has the method):
    straight there, a battery too small for every covering UAV's round trip);
 2. a single UAV without deadlines or link limits: the TSP cutting-plane loop
    (:mod:`mdcopt.models.tsp`);
-3. otherwise PyVRP's plan (the mean) and OR-Tools' for a small share of the time; for
-   ``makespan``, cap covers
+3. otherwise OR-Tools' plan for a small share of the time, and PyVRP's for the mean
+   where the limit leaves time for it; for ``makespan``, cap covers
    (:mod:`mdcopt.models.routes.cap_cover`: the route LP at caps below that plan,
    proven by a dual certificate); for ``avg`` where the deadlines bind, the timed
    route bound (:mod:`mdcopt.models.routes.time_bound`: the route LP with the
@@ -191,24 +191,26 @@ def _large_classes(instance: Instance) -> bool:
 
 
 def _incumbent(ctx: SolveContext) -> None:
-    """Plans for a small share of the time: for the mean without drops, PyVRP's from
-    SC-MDC-TA-strict's plan for half of it (:func:`mdcopt.models.pyvrp_search.pyvrp_routes`);
-    then OR-Tools' from that plan and from its own first solution
-    (:func:`mdcopt.models.routing.ortools_searches`). Neither code is the better one
-    everywhere (``paper/exact.md``, section 4)."""
+    """Plans for a small share of the time: OR-Tools' from SC-MDC-TA-strict's plan and
+    from its own first solution (:func:`mdcopt.models.routing.ortools_searches`); then,
+    for the mean without drops and where the limit leaves time for it, PyVRP's from
+    SC-MDC-TA-strict's plan (:func:`mdcopt.models.pyvrp_search.pyvrp_budget_s`). Neither
+    code's plan is the better one everywhere (``paper/exact.md``, section 5)."""
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
-    share = ctx.budget.share(incumbent_budget_s(ctx.instance.n, ctx.budget.limit_s,
-                                                ctx.objective))
+    n, limit_s = ctx.instance.n, ctx.budget.limit_s
+    share = ctx.budget.share(incumbent_budget_s(n, limit_s, ctx.objective))
     start = heuristic_start(ctx.instance)
     ctx.offer(start, "SC-MDC-TA-strict")
-    if ctx.objective == "avg" and not ctx.allow_drop:
-        from mdcopt.models.pyvrp_search import pyvrp_routes
-
-        ctx.offer(pyvrp_routes(ctx.instance, share.share(share.left_s() / 2), start), "PyVRP")
     for name, routes in ortools_searches(ctx.instance, ctx.objective, share, start,
                                          ctx.allow_drop):
         ctx.offer(routes, f"OR-Tools from {name}")
+    if ctx.objective == "avg" and not ctx.allow_drop:
+        from mdcopt.models.pyvrp_search import pyvrp_budget_s, pyvrp_routes
+
+        pyvrp_s = pyvrp_budget_s(n, limit_s)
+        if pyvrp_s > 0.0:
+            ctx.offer(pyvrp_routes(ctx.instance, ctx.budget.share(pyvrp_s), start), "PyVRP")
     if not ctx.shortened and ctx.routes is not None:  # a relaxed value is not a plan's
         ctx.stats["incumbent_s"] = ctx.value_s
 

@@ -109,6 +109,23 @@ def _add_legs(model: pyvrp.Model, profile: Profile, data: ClassData, home: Locat
         model.add_edge(own[a], own[b], int(leg_j[a, b]), int(leg_s[a, b]), profile=profile)
 
 
+def pyvrp_budget_s(n: int, time_limit_s: float) -> float:
+    """PyVRP's share of an exact solve for the mean: what OR-Tools' share
+    (:func:`mdcopt.models.routing.incumbent_budget_s`) leaves of a tenth of the limit,
+    at most as much as that share. None at n = 50 with a 60 s limit (OR-Tools' 6 s are
+    the tenth), 10 s from 200 s on. Measured (n = 50, 10 s each, seed 0 of the nine
+    cells with ``--deadline-slack 0.1-0.4``, and seeds 1-2 of 2 UAVs from the centre):
+    the same plan on seven cells, PyVRP's 0.03 % better on clustered, OR-Tools' 0.25 %
+    better on edge; on 2 UAVs seeds 1 and 2 PyVRP's 260.199 and 254.598 against
+    OR-Tools' 266.979 and 258.776. With the paper's deadlines (centre seeds 0, 4-6,
+    9-11, 14, 15, 18, 6 s) PyVRP's plans were no better than OR-Tools' anywhere, so at
+    the short limits the proofs keep the time (``benchmarks/incumbents.py``)."""
+    from mdcopt.models.routing import incumbent_budget_s
+
+    ortools_s = incumbent_budget_s(n, time_limit_s, "avg")
+    return min(ortools_s, max(0.0, 0.1 * time_limit_s - ortools_s))
+
+
 @dataclasses.dataclass
 class _BudgetStop:
     """PyVRP's stopping criterion: the budget is used up, or the user interrupted."""
