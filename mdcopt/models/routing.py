@@ -107,7 +107,7 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
     for i in range(m):
         leg_time = scaled(dist / instance.speed_mps[i] + tran[:, None], TIME_SCALE, up=True)
         leg_energy = scaled(dist * instance.fly_energy_per_m_j[i]
-                             + instance.hover_power_w * tran[:, None], ENERGY_SCALE, up=True)
+                            + instance.hover_power_w * tran[:, None], ENERGY_SCALE, up=True)
 
         time_cb.append(_register(routing, manager, leg_time))
         energy_cb.append(_register(routing, manager, leg_energy))
