@@ -1,20 +1,22 @@
 """PyVRP: the limits as the adapter maps them, the evaluator's word, and the warm start."""
 
+import subprocess
+import sys
+
 import pytest
 
 from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
-from mdcopt.instance import Task, Uav
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.pyvrp_search import pyvrp_routes, solve_pyvrp
 from mdcopt.models.routing import heuristic_start
 from mdcopt.plan import Plan
 from mdcopt.registry import solve
 
-from ..conftest import make_instance
 from .brute_force import brute_force
 from .test_exact import tiny
+from .test_routing import coverage_instance
 
 
 def test_pyvrp_finds_the_exhaustive_optimum_and_breaks_nothing():
@@ -38,16 +40,24 @@ def test_pyvrp_finds_the_exhaustive_optimum_and_breaks_nothing():
 
 
 def test_pyvrp_respects_coverage_and_link_without_a_battery():
-    # No battery: the legs left out must still be out of reach (PyVRP's own missing
-    # value overflowed its penalties, and its search never ended).
-    uavs = [Uav("U1", 0, 0, speed_mps=10.0, coverage_radius_m=60.0),
-            Uav("U2", 200, 0, speed_mps=10.0)]
-    tasks = [Task("T1", 50, 0, 0), Task("T2", 150, 0, 0), Task("T3", 40, 10, 0)]
-    instance = make_instance(uavs, tasks, comm_radius_m=120.0)
-    result = solve_pyvrp(instance, "avg", time_limit_s=0.5)
-    # T2 is 150 m from U1's depot, outside its 60 m coverage: only U2 may serve it.
+    # Without a battery the legs left out must still be out of reach: the missing
+    # value is above the max_distance of a class without a battery.
+    result = solve_pyvrp(coverage_instance(), "avg", time_limit_s=0.5)
     assert result.status == "feasible" and result.violations == []
     assert "T2" in result.routes["U2"]
+
+
+def test_pyvrp_ends_on_time_where_most_legs_are_left_out():
+    # Four take-off points on the edges, each UAV class with its own legs: with PyVRP's
+    # own missing value (2^44) for the legs left out, its penalties overflowed and this
+    # search did not end (in a subprocess, so that such a hang fails the test).
+    code = ("from mdcopt.generator import ScenarioConfig, generate\n"
+            "from mdcopt.models.budget import TimeBudget\n"
+            "from mdcopt.models.pyvrp_search import pyvrp_routes\n"
+            "instance = generate(0, ScenarioConfig(tasks=10, takeoff='edge'))\n"
+            "assert pyvrp_routes(instance, TimeBudget(1.0)) is not None\n")
+    done = subprocess.run([sys.executable, "-c", code], timeout=60, capture_output=True)
+    assert done.returncode == 0, done.stderr.decode()
 
 
 def test_pyvrp_meets_deadlines_where_the_heuristics_find_no_plan():

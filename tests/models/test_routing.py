@@ -19,13 +19,17 @@ def test_ortools_plan_breaks_nothing_where_it_finds_one():
         assert result.bound_s is None  # OR-Tools proves nothing
 
 
-def test_ortools_respects_coverage_and_link():
-    uavs = [Uav("U1", 0, 0, speed_mps=10.0, coverage_radius_m=60.0), Uav("U2", 200, 0,
-                                                                          speed_mps=10.0)]
+def coverage_instance():
+    """T2 is 150 m from U1's depot, outside its 60 m coverage: only U2 may serve it
+    (no battery limit, and a link radius of 120 m)."""
+    uavs = [Uav("U1", 0, 0, speed_mps=10.0, coverage_radius_m=60.0),
+            Uav("U2", 200, 0, speed_mps=10.0)]
     tasks = [Task("T1", 50, 0, 0), Task("T2", 150, 0, 0)]
-    inst = make_instance(uavs, tasks, comm_radius_m=120.0)
-    result = solve_ortools(inst, "avg", time_limit_s=0.5)
-    # T2 is 150 m from U1's depot, outside its 60 m coverage: only U2 may serve it.
+    return make_instance(uavs, tasks, comm_radius_m=120.0)
+
+
+def test_ortools_respects_coverage_and_link():
+    result = solve_ortools(coverage_instance(), "avg", time_limit_s=0.5)
     assert result.status == "feasible" and result.violations == []
     assert "T2" in result.routes["U2"]
 
