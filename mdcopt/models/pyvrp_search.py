@@ -117,10 +117,13 @@ def pyvrp_budget_s(n: int, time_limit_s: float) -> float:
     cells with ``--deadline-slack 0.1-0.4``, and seeds 1-2 of 2 UAVs from the centre):
     the same plan on seven cells, PyVRP's 0.03 % better on clustered, OR-Tools' 0.25 %
     better on edge; on 2 UAVs seeds 1 and 2 PyVRP's 260.199 and 254.598 against
-    OR-Tools' 266.979 and 258.776 (``benchmarks/incumbents.py``). With the paper's
-    deadlines (centre seeds 0, 4-6, 9-11, 14, 15, 18; 6 s) PyVRP's plans were nowhere
-    better than the 60 s exact solves' (OR-Tools' 6 s, then the arc model), and 0.03-0.88 %
-    worse on four, so at the short limits the proofs keep the time."""
+    OR-Tools' 266.979 and 258.776 (``benchmarks/incumbents.py``). At 60 s the proofs
+    keep their time: the plans there were measured first against the 60 s exact
+    solves' (centre seeds 0, 4-6, 9-11, 14, 15, 18; PyVRP's 6 s nowhere better).
+    Against OR-Tools' 6 s alone, PyVRP and OR-Tools 3 s each do better (centre and edge
+    seeds 0-9: 0.048 % and 0 % above the best of the three splits on average, OR-Tools
+    alone 0.293 % and 0.113 %); that split at the short limits is not measured end to
+    end (``paper/exact.md``, section 5)."""
     from mdcopt.models.routing import incumbent_budget_s
 
     ortools_s = incumbent_budget_s(n, time_limit_s, "avg")
