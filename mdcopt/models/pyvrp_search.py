@@ -122,8 +122,8 @@ def pyvrp_budget_s(n: int, time_limit_s: float) -> float:
     solves' (centre seeds 0, 4-6, 9-11, 14, 15, 18; PyVRP's 6 s nowhere better).
     Against OR-Tools' 6 s alone, PyVRP and OR-Tools 3 s each do better (centre and edge
     seeds 0-9: 0.048 % and 0 % above the best of the three splits on average, OR-Tools
-    alone 0.293 % and 0.113 %); that split at the short limits is not measured end to
-    end (``paper/exact.md``, section 5)."""
+    alone 0.293 % and 0.113 %), but end to end at 60 s that split proved the same
+    seeds (centre and edge seeds 0-9, ``paper/exact.md``, section 5)."""
     from mdcopt.models.routing import incumbent_budget_s
 
     ortools_s = incumbent_budget_s(n, time_limit_s, "avg")
