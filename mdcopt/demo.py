@@ -41,6 +41,7 @@ def run_demo(instance_path: str | None, out: Path) -> int:
     print(format_instance(instance))
     print()
     options: dict[str, dict[str, float]] = {"ortools": {"time_limit_s": 2.0},
+                                            "pyvrp": {"time_limit_s": 2.0},
                                             "exact": {"time_limit_s": 60.0}}
     results = [solve(instance, name, "avg", **options.get(name, {})) for name in METHODS]
     exact = next(r for r in results if r.method == "exact")

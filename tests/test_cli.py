@@ -85,7 +85,7 @@ def test_unknown_method_is_a_usage_error(capsys):
 def test_demo_writes_route_map(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    for method in ("sc-mdc-ta", "cd-mdc-ta"):
+    for method in ("sc-mdc-ta", "cd-mdc-ta", "pyvrp"):
         assert method in out
         assert json.loads((tmp_path / f"{method}.json").read_text())["method"] == method
     assert (tmp_path / "routes.png").read_bytes()[:4] == b"\x89PNG"
