@@ -69,8 +69,7 @@ def pyvrp_data(instance: Instance) -> PyvrpData:
         model.add_client(place, service_duration=int(service[j]), tw_late=int(max(latest[j], 0)))
     for uavs, data, home, depot in zip(classes, datas, homes, depots, strict=True):
         profile = model.add_profile()
-        battery = (int(scaled(data.battery_j, ENERGY_SCALE, up=False))
-                   if data.powered else ceiling - 1)
+        battery = int(scaled(data.battery_j, ENERGY_SCALE, up=False))  # no limit: 2^52
         model.add_vehicle_type(len(uavs), start_depot=depot, end_depot=depot,
                                max_distance=min(battery, ceiling - 1), unit_distance_cost=0,
                                unit_duration_cost=1, profile=profile)
