@@ -7,6 +7,7 @@ Every integer solve whose bound mdcopt reports as proven goes through
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 import numpy as np
@@ -96,6 +97,29 @@ def _run(opt: Any, model: Any, highs: Any, budget: TimeBudget, mip: bool) -> Any
     # Pyomo warns on stdout about HiGHS's "interrupted" status; the budget knows already.
     with LoggingIntercept(level=logging.WARNING):
         return opt.solve(model)
+
+
+class BoundStop:
+    """Stops a MIP of the persistent solver ``opt`` once its dual bound reaches
+    :attr:`at_least` (inf: never), through highspy's MIP interrupt callback.
+
+    HiGHS has no cutoff for a MIP: its ``objective_bound`` option did not change a
+    MIP's search in HiGHS 1.16 (measured). A model whose bound has reached the best
+    plan's value holds nothing better, so its solve can end there; HiGHS then returns
+    "interrupted" with that bound. Uses the solver's highspy object, which exists after
+    the first solve; without it nothing stops early (:attr:`active` is False).
+    """
+
+    def __init__(self, opt: Any):
+        self.at_least = math.inf
+        callback = getattr(getattr(opt, "_solver_model", None), "cbMipInterrupt", None)
+        self.active = callback is not None
+        if callback is not None:
+            callback.subscribe(self._poll)
+
+    def _poll(self, event: Any) -> None:
+        if float(event.data_out.mip_dual_bound) >= self.at_least:
+            event.data_in.user_interrupt = True
 
 
 class ImprovingSolutions:

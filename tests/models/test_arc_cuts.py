@@ -11,12 +11,14 @@ import pyomo.environ as pyo
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pyomo.contrib.appsi.base import TerminationCondition
 
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.arcs import driver as driver_module
 from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
+    EnergySeparator,
     energy_cut,
     route_cuts,
     violated_class_sets,
@@ -33,7 +35,7 @@ from mdcopt.models.arcs.model import (
 )
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
-from mdcopt.models.highs import ImprovingSolutions, exact_highs
+from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs
 from mdcopt.models.routes import cap_enumeration
 
 from ..conftest import make_instance
@@ -213,6 +215,70 @@ def test_energy_cut_cuts_off_a_route_over_the_battery():
     assert pyo.value(cut.body) > 0
 
 
+def _fly_halves(model, c, routes):
+    """Fly each route of class c at 1/2: an LP solution."""
+    for var in model.x.values():
+        var.set_value(0)
+    for route in routes:
+        for a, b in itertools.pairwise([0, *route, 0]):
+            model.x[c, a, b].set_value(model.x[c, a, b].value + 0.5)
+
+
+def test_energy_separator_cuts_off_half_a_route_over_the_battery():
+    # The LP may fly half of a route over the battery and half of a short one (the
+    # fleet row, energy_15c_fleet, sees only their sum). The separator finds a set whose
+    # energy cut that solution breaks; no cut for a solution of routes within the
+    # battery.
+    instance = shared_depot(0)
+    model, data = build_arc_model(instance, "avg")
+    cd = data.datas[0]
+    long_route, short_route = list(range(1, cd.size + 1)), [1]
+    assert _route_j(cd, long_route) > cd.battery_j
+    _fly_halves(model, 0, [long_route, short_route])
+    assert EnergySeparator(model, data).separate() >= 1
+    cut = model.energy_15c_cuts[1]
+    assert pyo.value(cut.body) > 0
+    model.energy_15c_cuts.clear()
+    _fly(model, data, 0, [[b] for b in range(1, cd.size + 1)])
+    assert EnergySeparator(model, data).separate() == 0
+
+
+def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
+    # The brute-force comparisons run with the energy cuts separated on the LPs: they
+    # are really added on these instances.
+    added = []
+    separate = EnergySeparator.separate
+
+    def counted(self):
+        added.append(separate(self))
+        return added[-1]
+
+    monkeypatch.setattr(EnergySeparator, "separate", counted)
+    for seed in range(8):
+        solve_arcs(SolveContext.create(shared_depot(seed), "avg", 30.0))
+    assert sum(added) > 0
+
+
+def test_a_bound_stop_ends_the_mip_at_its_threshold():
+    # A MIP whose bound passes the threshold stops there, with that bound (below its
+    # optimum); without a threshold it runs to the optimum.
+    model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
+    opt = exact_highs()
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval
+    root = opt.solve(model).best_objective_bound
+    for var in model.x.values():
+        var.domain = pyo.Binary
+    stop = BoundStop(opt)
+    assert stop.active
+    optimum = opt.solve(model).best_objective_bound
+    assert optimum > root + 1e-6
+    stop.at_least = root
+    res = opt.solve(model)
+    assert res.termination_condition != TerminationCondition.optimal
+    assert root <= res.best_objective_bound < optimum
+
+
 def test_improving_solutions_are_recorded():
     # HiGHS reports the incumbents it finds; the loop separates them too.
     model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
@@ -247,6 +313,44 @@ class _Stopped:
 
         self.termination_condition = TerminationCondition.maxTimeLimit
         self.best_objective_bound = bound_s
+
+
+class _Interrupted(_Stopped):
+    """What appsi returns for a MIP its interrupt callback stopped."""
+
+    def __init__(self, bound_s):
+        super().__init__(bound_s)
+        self.termination_condition = TerminationCondition.interrupted
+
+
+@pytest.mark.parametrize("short", [0.0, 0.5])
+def test_a_mip_stopped_at_the_best_plan_closes_its_branch(monkeypatch, short):
+    # The integer solve runs with the stop just below the best plan's value; a solve it
+    # ends there has proved the plan optimal within its branch, which closes without a
+    # failure. One interrupted below it (Ctrl-C) counts as a failure.
+    from mdcopt.models.arcs import driver
+
+    instance = shared_depot(1)
+    truth = brute_force(instance, "avg")
+    assert truth is not None
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    assert ctx.offer(truth[1], "brute force")
+    loop = driver.ArcLoop(ctx)
+    loop.root()
+    assert loop.root_bound < ctx.value_s - 1e-6
+    seen = []
+
+    def stopped(opt, model, budget, mip):
+        seen.append(loop.stop.at_least)
+        return _Interrupted(loop.stop.at_least - short)
+
+    monkeypatch.setattr(driver, "solve_appsi", stopped)
+    branch = loop.branches[0]
+    loop._integer(branch)
+    assert seen[0] == pytest.approx(ctx.value_s, rel=1e-8) and seen[0] <= ctx.value_s
+    assert loop.stop.at_least == math.inf  # never left set for the LPs
+    assert (branch.failures == 0) == (short == 0.0)
+    assert loop._reached(branch) == (short == 0.0)
 
 
 def test_a_mip_the_time_limit_stops_keeps_its_bound(monkeypatch):

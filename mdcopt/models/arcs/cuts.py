@@ -8,18 +8,21 @@ each is valid).
 * ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline;
 * ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`), one
   case of :func:`resource_cut` (the makespan's route-time cuts are the other:
-  :mod:`mdcopt.models.arcs.makespan_cuts`).
+  :mod:`mdcopt.models.arcs.makespan_cuts`), for each route of an integer solution that
+  needs more than the battery, and on LP solutions (:class:`EnergySeparator`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.models.arcs.model import DEPOT, ArcModelData, leg_s, read_solution
+from mdcopt.models.arcs.resource_separation import class_legs, flown, violated_resource_sets
 from mdcopt.models.classes import ClassData, route_energy_j
 from mdcopt.tolerances import FRACTIONAL_TOL, MAXFLOW_TOL
 
@@ -129,6 +132,30 @@ def energy_cut(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: set[
     cd = data.datas[c]
     resource_cut(model, c, nodes, model.leg_j, lambda u: _reach_j(cd, u),
                  lambda w: _home_j(cd, w), cd.battery_cap_j, model.energy_15c_cuts)
+
+
+class EnergySeparator:
+    """Finds the task sets whose energy cut an LP solution of ``model`` breaks, and
+    adds their cuts (:mod:`mdcopt.models.arcs.resource_separation`): the LP may fly a
+    class's routes within its fleet's batteries together and one of them over its
+    own. Classes without a battery limit are skipped."""
+
+    def __init__(self, model: pyo.ConcreteModel, data: ArcModelData):
+        self.model, self.data = model, data
+        self._legs = {c: class_legs(model, data, c, model.leg_j, partial(_reach_j, cd),
+                                    partial(_home_j, cd))
+                      for c, cd in enumerate(data.datas) if cd.powered}
+
+    def separate(self) -> int:
+        """Add the cuts of the sets the loaded LP solution breaks most; returns how
+        many were added."""
+        added = 0
+        for c, legs in self._legs.items():
+            cap_j = self.data.datas[c].battery_cap_j
+            for nodes in violated_resource_sets(legs, flown(self.model, legs), cap_j):
+                energy_cut(self.model, self.data, c, nodes)
+                added += 1
+        return added
 
 
 def resource_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], leg: Any,

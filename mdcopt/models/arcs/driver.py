@@ -43,6 +43,7 @@ from pyomo.contrib.appsi.base import TerminationCondition
 
 from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
+    EnergySeparator,
     class_cut,
     cut_into,
     recorded_solution,
@@ -63,7 +64,7 @@ from mdcopt.models.arcs.model import (
 )
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
-from mdcopt.models.highs import ImprovingSolutions, exact_highs, solve_appsi
+from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, solve_appsi
 from mdcopt.result import Objective
 from mdcopt.tolerances import OPTIMALITY_RTOL, proves
 
@@ -121,6 +122,7 @@ class ArcLoop:
         self.opt = exact_highs()
         self.arcs = list(self.model.A)
         self.found: ImprovingSolutions | None = None
+        self.stop: BoundStop | None = None
         self.branches = route_branches(ctx.instance.m, ctx.objective)
         self.root_bound = -math.inf
         self.rounds = self.cuts = 0
@@ -128,6 +130,7 @@ class ArcLoop:
         # value of the real legs: not of shortened ones.
         self.route_time = (RouteTimeSeparator(self.model, self.data)
                            if ctx.objective == "makespan" and not ctx.shortened else None)
+        self.energy = EnergySeparator(self.model, self.data)
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
@@ -191,7 +194,7 @@ class ArcLoop:
 
     def _separate_lp(self) -> int:
         """Add the connectivity cuts the LP solution breaks (and for ``makespan`` the
-        route-time cuts); returns how many."""
+        route-time cuts); once it breaks none, the energy cuts. Returns how many."""
         sets = violated_sets(self.model, self.ctx.instance.n)
         class_sets = violated_class_sets(self.model, self.data)
         for tasks in sets:
@@ -199,6 +202,8 @@ class ArcLoop:
         for c, nodes, t in class_sets:
             class_cut(self.model, c, nodes, t)
         added = len(sets) + len(class_sets) + self._separate_route_time()
+        if not added:
+            added = self.energy.separate()
         self.cuts += added
         return added
 
@@ -339,8 +344,9 @@ class ArcLoop:
             self.opt.config.warmstart = True
         if self.found is None:
             self.found = ImprovingSolutions(self.opt, [self.model.x[arc] for arc in self.arcs])
+            self.stop = BoundStop(self.opt)
         self.found.take()
-        res = solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
+        res = self._solve_to_the_best_plan()
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
@@ -355,7 +361,21 @@ class ArcLoop:
         self._report_bound("arc branch MIP")
         if status not in (TerminationCondition.infeasible, TerminationCondition.optimal):
             self.ctx.budget.check()
-            branch.failures += 1
+            if not self._reached(branch):  # else the stop ended it: closed in step()
+                branch.failures += 1
+
+    def _solve_to_the_best_plan(self) -> Any:
+        """The integer solve, stopped once its bound proves the best plan optimal within
+        the branch (:class:`BoundStop`): HiGHS would go on to the branch's own optimum,
+        which no longer matters. Measured: ..."""
+        assert self.stop is not None
+        if self.ctx.routes is not None:  # the threshold of proves()
+            value = self.ctx.value_s
+            self.stop.at_least = value - OPTIMALITY_RTOL * max(1.0, abs(value))
+        try:
+            return solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
+        finally:
+            self.stop.at_least = math.inf
 
     def _separate(self, branch: Branch, res: Any) -> None:
         """Cuts for the final and the recorded solutions; a solution that breaks none
