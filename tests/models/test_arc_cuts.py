@@ -350,7 +350,7 @@ def test_a_mip_stopped_at_the_best_plan_closes_its_branch(monkeypatch, short):
     assert seen[0] == pytest.approx(ctx.value_s, rel=1e-8) and seen[0] <= ctx.value_s
     assert loop.stop.at_least == math.inf  # never left set for the LPs
     assert (branch.failures == 0) == (short == 0.0)
-    assert loop._reached(branch) == (short == 0.0)
+    assert loop._reached(branch) == (short == 0.0) == (loop.stopped == 1)
 
 
 def test_a_mip_the_time_limit_stops_keeps_its_bound(monkeypatch):

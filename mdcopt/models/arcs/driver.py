@@ -125,7 +125,7 @@ class ArcLoop:
         self.stop: BoundStop | None = None
         self.branches = route_branches(ctx.instance.m, ctx.objective)
         self.root_bound = -math.inf
-        self.rounds = self.cuts = 0
+        self.rounds = self.cuts = self.stopped = 0
         # The makespan's route-time cuts compare legs with the best plan's makespan, a
         # value of the real legs: not of shortened ones.
         self.route_time = (RouteTimeSeparator(self.model, self.data)
@@ -361,7 +361,9 @@ class ArcLoop:
         self._report_bound("arc branch MIP")
         if status not in (TerminationCondition.infeasible, TerminationCondition.optimal):
             self.ctx.budget.check()
-            if not self._reached(branch):  # else the stop ended it: closed in step()
+            if self._reached(branch):  # the stop ended it: closed in step()
+                self.stopped += 1
+            else:
                 branch.failures += 1
 
     def _solve_to_the_best_plan(self) -> Any:
@@ -410,6 +412,7 @@ class ArcLoop:
     def outcome(self) -> Outcome:
         """Closed when every branch is; infeasible when they all closed without a plan."""
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
+                              arc_stopped_at_plan=self.stopped,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
@@ -455,5 +458,6 @@ def solve_arcs(ctx: SolveContext) -> Outcome:
     except TimeUp:
         pass
     outcome = loop.outcome()
-    ctx.note(f"arc model: {loop.rounds} integer solves, {loop.cuts} cuts")
+    ctx.note(f"arc model: {loop.rounds} integer solves ({loop.stopped} stopped at the best "
+             f"plan), {loop.cuts} cuts")
     return outcome
