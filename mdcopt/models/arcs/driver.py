@@ -6,7 +6,9 @@ for the improving solutions HiGHS reported on the way
 (:class:`mdcopt.models.highs.ImprovingSolutions`).
 
 1. **Root.** The LP over every number of routes with every violated connectivity cut
-   (separated exactly by max-flow): a bound for all branches, so the reported bound is
+   (separated exactly by max-flow), then the energy cuts it breaks
+   (:class:`mdcopt.models.arcs.cuts.EnergySeparator`; every LP of the loop does the
+   same): a bound for all branches, so the reported bound is
    never the trivial one once the root is solved (and an LP the time limit stops keeps
    its last round's bound). Where the deadlines bind (the root LP with them as time
    flows closes a quarter of its gap to the best plan), the flows stay in the model
@@ -19,7 +21,8 @@ for the improving solutions HiGHS reported on the way
    solves its LP again (with the cuts added since), then its integer model, and adds
    the cuts its integer solutions break. For ``makespan``, every LP round also adds
    the route-time cuts it breaks (:mod:`mdcopt.models.arcs.makespan_cuts`), capped at
-   the best plan's makespan. A branch closes when its bound
+   the best plan's makespan. An integer solve stops once its bound reaches the best
+   plan (:class:`mdcopt.models.highs.BoundStop`). A branch closes when its bound
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
    (then that optimum is a plan). Every model solved is a relaxation of its branch, so
    the bound is max(root bound, least bound over the branches).
@@ -369,7 +372,7 @@ class ArcLoop:
     def _solve_to_the_best_plan(self) -> Any:
         """The integer solve, stopped once its bound proves the best plan optimal within
         the branch (:class:`BoundStop`): HiGHS would go on to the branch's own optimum,
-        which no longer matters. Measured: ..."""
+        which no longer matters (``paper/exact.md``, section 4)."""
         assert self.stop is not None
         if self.ctx.routes is not None:  # the threshold of proves()
             value = self.ctx.value_s
