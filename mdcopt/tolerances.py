@@ -49,6 +49,12 @@ def within(value: float | NDArray[np.float64], limit: float | NDArray[np.float64
     return value <= limit_cap(limit)
 
 
+def proving_bound(value: float) -> float:
+    """The least bound that proves a finite ``value`` optimal (:func:`proves`)."""
+    return value - OPTIMALITY_RTOL * max(1.0, abs(value))
+
+
 def proves(bound: float, value: float) -> bool:
-    """Whether ``bound`` meets ``value`` within :data:`OPTIMALITY_RTOL`."""
+    """Whether ``bound`` meets ``value`` within :data:`OPTIMALITY_RTOL` (for a finite
+    ``value``: ``bound >= proving_bound(value)``)."""
     return value - bound <= OPTIMALITY_RTOL * max(1.0, abs(value))

@@ -69,7 +69,7 @@ from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, solve_appsi
 from mdcopt.result import Objective
-from mdcopt.tolerances import OPTIMALITY_RTOL, proves
+from mdcopt.tolerances import OPTIMALITY_RTOL, proves, proving_bound
 
 LP_CUT_ROUNDS = 200
 """Separation rounds of one LP before its integer solve."""
@@ -374,9 +374,8 @@ class ArcLoop:
         the branch (:class:`BoundStop`): HiGHS would go on to the branch's own optimum,
         which no longer matters (``paper/exact.md``, section 4)."""
         assert self.stop is not None
-        if self.ctx.routes is not None:  # the threshold of proves()
-            value = self.ctx.value_s
-            self.stop.at_least = value - OPTIMALITY_RTOL * max(1.0, abs(value))
+        if self.ctx.routes is not None:
+            self.stop.at_least = proving_bound(self.ctx.value_s)
         try:
             return solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
         finally:
