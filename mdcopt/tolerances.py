@@ -7,6 +7,8 @@ a model never rejects a route the evaluator accepts, nor the reverse.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -55,6 +57,8 @@ def proving_bound(value: float) -> float:
 
 
 def proves(bound: float, value: float) -> bool:
-    """Whether ``bound`` meets ``value`` within :data:`OPTIMALITY_RTOL` (for a finite
-    ``value``: ``bound >= proving_bound(value)``)."""
-    return value - bound <= OPTIMALITY_RTOL * max(1.0, abs(value))
+    """Whether ``bound`` meets ``value`` within :data:`OPTIMALITY_RTOL`: for a finite
+    ``value``, ``bound >= proving_bound(value)``, the threshold a solve may stop at."""
+    if not math.isfinite(value):
+        return value - bound <= OPTIMALITY_RTOL * max(1.0, abs(value))
+    return bound >= proving_bound(value)
