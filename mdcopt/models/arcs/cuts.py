@@ -22,7 +22,7 @@ import numpy as np
 import pyomo.environ as pyo
 
 from mdcopt.models.arcs.model import DEPOT, ArcModelData, leg_s, read_solution
-from mdcopt.models.arcs.resource_separation import class_legs, flown, violated_resource_sets
+from mdcopt.models.arcs.resource_separation import class_legs, separate_resource_cuts
 from mdcopt.models.classes import ClassData, route_energy_j
 from mdcopt.tolerances import FRACTIONAL_TOL, MAXFLOW_TOL
 
@@ -149,13 +149,9 @@ class EnergySeparator:
     def separate(self) -> int:
         """Add the cuts of the sets the loaded LP solution breaks most; returns how
         many were added."""
-        added = 0
-        for c, legs in self._legs.items():
-            cap_j = self.data.datas[c].battery_cap_j
-            for nodes in violated_resource_sets(legs, flown(self.model, legs), cap_j):
-                energy_cut(self.model, self.data, c, nodes)
-                added += 1
-        return added
+        return separate_resource_cuts(
+            self.model, self._legs, lambda c: self.data.datas[c].battery_cap_j,
+            lambda c, nodes: energy_cut(self.model, self.data, c, nodes))
 
 
 def resource_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], leg: Any,

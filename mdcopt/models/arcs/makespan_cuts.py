@@ -18,7 +18,7 @@ import pyomo.environ as pyo
 
 from mdcopt.models.arcs.cuts import resource_cut
 from mdcopt.models.arcs.model import DEPOT, ArcModelData
-from mdcopt.models.arcs.resource_separation import class_legs, flown, violated_resource_sets
+from mdcopt.models.arcs.resource_separation import class_legs, separate_resource_cuts
 
 
 def reach_s(data: ArcModelData, c: int, node: int) -> float:
@@ -53,16 +53,13 @@ class RouteTimeSeparator:
 
     def __init__(self, model: pyo.ConcreteModel, data: ArcModelData):
         self.model, self.data = model, data
-        self._legs = [class_legs(model, data, c, model.leg_s, partial(reach_s, data, c),
-                                 partial(home_s, data, c)) for c in range(len(data.datas))]
+        self._legs = {c: class_legs(model, data, c, model.leg_s, partial(reach_s, data, c),
+                                    partial(home_s, data, c)) for c in range(len(data.datas))}
 
     def separate(self, cap_s: float, cuts: pyo.ConstraintList | None = None) -> int:
         """Add the cuts (capacity ``cap_s``, to ``cuts``, by default
         ``model.route_time_cuts``) of the sets the loaded LP solution breaks most;
         returns how many were added."""
-        added = 0
-        for c, legs in enumerate(self._legs):
-            for nodes in violated_resource_sets(legs, flown(self.model, legs), cap_s):
-                route_time_cut(self.model, self.data, c, nodes, cap_s, cuts)
-                added += 1
-        return added
+        return separate_resource_cuts(
+            self.model, self._legs, lambda c: cap_s,
+            lambda c, nodes: route_time_cut(self.model, self.data, c, nodes, cap_s, cuts))

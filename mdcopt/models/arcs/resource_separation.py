@@ -11,7 +11,7 @@ is kept.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,3 +114,16 @@ def violated_resource_sets(legs: ClassLegs, values: NDArray[np.float64], cap: fl
             found[tuple(np.flatnonzero(best_set).tolist())] = best
     ranked = sorted(found, key=found.__getitem__, reverse=True)[:CUTS_PER_CLASS]
     return [set(key) for key in ranked]
+
+
+def separate_resource_cuts(model: pyo.ConcreteModel, legs: Mapping[int, ClassLegs],
+                           cap_of: Callable[[int], float],
+                           add_cut: Callable[[int, set[int]], None]) -> int:
+    """For each class c in ``legs``, call ``add_cut(c, S)`` for the sets S whose cut
+    (capacity ``cap_of(c)``) the loaded LP solution breaks most; returns how many."""
+    added = 0
+    for c, class_legs_ in legs.items():
+        for nodes in violated_resource_sets(class_legs_, flown(model, class_legs_), cap_of(c)):
+            add_cut(c, nodes)
+            added += 1
+    return added
