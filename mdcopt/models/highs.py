@@ -99,6 +99,23 @@ def _run(opt: Any, model: Any, highs: Any, budget: TimeBudget, mip: bool) -> Any
         return opt.solve(model)
 
 
+def primal_values(opt: Any, res: Any, variables: list[Any]) -> np.ndarray:
+    """The values of ``variables`` in the solution of the last solve of the persistent
+    appsi HiGHS ``opt`` (whose result is ``res``), as a vector, without loading them
+    into the model: read at once from highspy's solution where ``opt`` exposes it, else
+    through the result's solution loader. (Loading every variable into Pyomo took
+    27 ms per LP round on an n = 50 arc model, measured on the edge cell, a third of
+    the LP's own re-solve.)"""
+    sol = getattr(opt, "_sol", None)
+    var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
+    if sol is not None and var_map is not None and getattr(sol, "value_valid", False):
+        columns = np.asarray(sol.col_value, dtype=float)
+        return columns[np.fromiter((var_map[id(v)] for v in variables), dtype=np.int64,
+                                   count=len(variables))]
+    loaded = res.solution_loader.get_primals(variables)
+    return np.array([loaded[v] for v in variables], dtype=float)
+
+
 class BoundStop:
     """Stops a MIP of the persistent solver ``opt`` once its dual bound reaches
     :attr:`at_least` (inf: never), through highspy's MIP interrupt callback.

@@ -28,6 +28,7 @@ from mdcopt.models.arcs.driver import route_branches, solve_arcs
 from mdcopt.models.arcs.makespan_cuts import RouteTimeSeparator, route_time_cut
 from mdcopt.models.arcs.model import (
     add_time_flows,
+    arc_values,
     build_arc_model,
     leg_s,
     read_solution,
@@ -35,7 +36,7 @@ from mdcopt.models.arcs.model import (
 )
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
-from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs
+from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, primal_values
 from mdcopt.models.routes import cap_enumeration
 
 from ..conftest import make_instance
@@ -116,9 +117,9 @@ def test_subtour_is_found_by_the_separation():
     routes, loops = read_solution(model, data)
     assert routes[c] == [[1]] and sorted(loops[c][0]) == sorted([2, loop[0]])
     tasks = {int(data.datas[c].tasks[b - 1]) for b in (2, loop[0])}
-    assert any(tasks <= found for found in violated_sets(model, instance.n))
+    assert any(tasks <= found for found in violated_sets(model, instance.n, arc_values(model)))
     assert any(cc == c and {2, loop[0]} <= nodes for cc, nodes, _ in violated_class_sets(
-        model, data))
+        model, data, arc_values(model)))
 
 
 def test_warm_start_plan_reads_back():
@@ -235,12 +236,12 @@ def test_energy_separator_cuts_off_half_a_route_over_the_battery():
     long_route, short_route = list(range(1, cd.size + 1)), [1]
     assert _route_j(cd, long_route) > cd.battery_j
     _fly_halves(model, 0, [long_route, short_route])
-    assert EnergySeparator(model, data).separate() >= 1
+    assert EnergySeparator(model, data).separate(arc_values(model)) >= 1
     cut = model.energy_15c_cuts[1]
     assert pyo.value(cut.body) > 0
     model.energy_15c_cuts.clear()
     _fly(model, data, 0, [[b] for b in range(1, cd.size + 1)])
-    assert EnergySeparator(model, data).separate() == 0
+    assert EnergySeparator(model, data).separate(arc_values(model)) == 0
 
 
 def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
@@ -249,8 +250,8 @@ def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
     added = []
     separate = EnergySeparator.separate
 
-    def counted(self):
-        added.append(separate(self))
+    def counted(self, values):
+        added.append(separate(self, values))
         return added[-1]
 
     monkeypatch.setattr(EnergySeparator, "separate", counted)
@@ -422,7 +423,7 @@ def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
         return real(opt, model, budget, mip)
 
     monkeypatch.setattr(driver, "solve_appsi", one_round)
-    monkeypatch.setattr(loop, "_separate_lp", lambda: 1)  # as if a cut was added
+    monkeypatch.setattr(loop, "_separate_lp", lambda values: 1)  # as if a cut was added
     with pytest.raises(TimeUp):
         loop.root()
     assert math.isfinite(loop.root_bound) and ctx.bound_s == pytest.approx(loop.root_bound)
@@ -541,7 +542,7 @@ def test_route_time_cuts_cut_off_half_an_overlong_route():
         for a, b in itertools.pairwise([0, *route, 0]):
             model.x[0, a, b].set_value(model.x[0, a, b].value + 0.5)
     cap_s = (_route_s(cd, long_route) + _route_s(cd, short_route)) / 2
-    assert RouteTimeSeparator(model, data).separate(cap_s) >= 1
+    assert RouteTimeSeparator(model, data).separate(arc_values(model), cap_s) >= 1
     cut = model.route_time_cuts[1]
     assert pyo.value(cut.body) > 0
 
@@ -613,3 +614,31 @@ def test_cap_probes_run_and_stay_below_the_optimum():
         raised += loop.root_bound > root + 1e-9
         assert loop.root_bound <= truth[0] * (1 + 1e-9)
     assert above >= 2 and raised >= 2
+
+
+def test_the_leg_index_follows_the_legs_of_the_model():
+    # Separation reads LP solutions as vectors in the order of model.A: the index's
+    # arrays must name each leg's class and nodes, locally and over all classes.
+    instance = tiny(3, n_max=7)
+    model, data = build_arc_model(instance, "avg")
+    index = model.leg_index
+    assert list(model.x) == list(model.A)
+    for i, (c, a, b) in enumerate(model.A):
+        assert (index.cls[i], index.tail[i], index.head[i]) == (c, a, b)
+        for node, task_node in ((a, index.tail_task[i]), (b, index.head_task[i])):
+            assert task_node == (0 if node == 0 else int(data.datas[c].tasks[node - 1]) + 1)
+
+
+def test_lp_values_read_from_highs_match_the_loaded_solution():
+    # primal_values reads highspy's solution at once; it must agree with Pyomo's loader.
+    instance = tiny(2, n_max=7)
+    model, _ = build_arc_model(instance, "avg")
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval
+    opt = exact_highs()
+    res = opt.solve(model)
+    legs = list(model.x.values())
+    fast = primal_values(opt, res, legs)
+    res.solution_loader.load_vars()
+    assert fast == pytest.approx(arc_values(model), abs=1e-12)
+    assert fast.sum() > 0

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
+from numpy.typing import NDArray
 
 from mdcopt.models.arcs.model import DEPOT, ArcModelData, leg_s, read_solution
 from mdcopt.models.arcs.resource_separation import class_legs, separate_resource_cuts
@@ -146,11 +147,11 @@ class EnergySeparator:
                                     partial(_home_j, cd))
                       for c, cd in enumerate(data.datas) if cd.powered}
 
-    def separate(self) -> int:
-        """Add the cuts of the sets the loaded LP solution breaks most; returns how
-        many were added."""
+    def separate(self, values: NDArray[np.float64]) -> int:
+        """Add the cuts of the sets the LP solution ``values`` (the legs in the order
+        of ``model.A``) breaks most; returns how many were added."""
         return separate_resource_cuts(
-            self.model, self._legs, lambda c: self.data.datas[c].battery_cap_j,
+            values, self._legs, lambda c: self.data.datas[c].battery_cap_j,
             lambda c, nodes: energy_cut(self.model, self.data, c, nodes))
 
 
@@ -208,17 +209,31 @@ def _graph(cap: np.ndarray) -> object:
     return csr_matrix(np.floor(cap * SCALE).astype(np.int64))
 
 
-def violated_sets(model: pyo.ConcreteModel, n: int, tol: float = FRACTIONAL_TOL) -> list[set[int]]:
-    """Task sets S that the (fractional) solution enters less than once, by a max-flow
-    from the depots to each task (exact separation of the DFJ cuts)."""
+def _islands(graph: object) -> list[set[int]]:
+    """The node sets the solution ``graph`` links to nothing outside them (its
+    connected components without node 0, the depot). Every leg into such a set has
+    value 0, so each breaks the cuts of its tasks: a cheap first pass that spares the
+    max-flows while the LP still flies loops apart from the depot."""
+    from scipy.sparse.csgraph import connected_components
+
+    _, labels = connected_components(graph, directed=True, connection="weak")
+    return [set(np.flatnonzero(labels == label).tolist())
+            for label in np.unique(labels) if label != labels[DEPOT]]
+
+
+def violated_sets(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
+                  tol: float = FRACTIONAL_TOL) -> list[set[int]]:
+    """Task sets S that the (fractional) solution ``values`` (the legs in the order of
+    ``model.A``, :func:`arc_values`) enters less than once, by a max-flow from the
+    depots to each task (exact separation of the DFJ cuts)."""
+    index = model.leg_index
+    on = (values > tol) & (index.head != DEPOT)
     cap = np.zeros((n + 1, n + 1))
-    for arc, var in model.x.items():
-        value = var.value or 0.0
-        if value <= tol or arc[2] == DEPOT:
-            continue
-        u = 0 if arc[1] == DEPOT else int(model.task_of[arc[0], arc[1]]) + 1
-        cap[u, int(model.task_of[arc[0], arc[2]]) + 1] += value
+    np.add.at(cap, (index.tail_task[on], index.head_task[on]), values[on])
     graph = _graph(cap)
+    islands = _islands(graph)
+    if islands:
+        return [{v - 1 for v in island} for island in islands]
     found: list[set[int]] = []
     covered: set[int] = set()
     for t in range(1, n + 1):
@@ -229,19 +244,27 @@ def violated_sets(model: pyo.ConcreteModel, n: int, tol: float = FRACTIONAL_TOL)
     return found
 
 
-def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData, tol: float = FRACTIONAL_TOL
+def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData,
+                        values: NDArray[np.float64], tol: float = FRACTIONAL_TOL
                         ) -> list[tuple[int, set[int], int]]:
-    """(class c, node set S, node t in S) where c's legs enter S less than they enter t
-    (a generalised DFJ cut, exact separation by max-flow from c's depot)."""
+    """(class c, node set S, node t in S) where c's legs in ``values`` (as for
+    :func:`violated_sets`) enter S less than they enter t (a generalised DFJ cut,
+    exact separation by max-flow from c's depot)."""
+    index = model.leg_index
+    on = (values > tol) & (index.head != DEPOT)
     found: list[tuple[int, set[int], int]] = []
     for c, cd in enumerate(data.datas):
+        mine = on & (index.cls == c)
         cap = np.zeros((cd.size + 1, cd.size + 1))
-        for arc in model.arcs_of[c]:
-            value = model.x[arc].value or 0.0
-            if value > tol and arc[2] != DEPOT:
-                cap[arc[1], arc[2]] += value
+        np.add.at(cap, (index.tail[mine], index.head[mine]), values[mine])
         inflow = cap.sum(axis=0)
         graph = _graph(cap)
+        heads = [(island, max(island, key=lambda v: float(inflow[v])))
+                 for island in _islands(graph)]
+        broken = [(c, island, t) for island, t in heads if inflow[t] > MAXFLOW_TOL]
+        if broken:
+            found.extend(broken)
+            continue
         covered: set[int] = set()
         for t in np.argsort(-inflow).tolist():
             if t == DEPOT or inflow[t] <= 10 * tol or t in covered:

@@ -67,7 +67,13 @@ from mdcopt.models.arcs.model import (
 )
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
-from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, solve_appsi
+from mdcopt.models.highs import (
+    BoundStop,
+    ImprovingSolutions,
+    exact_highs,
+    primal_values,
+    solve_appsi,
+)
 from mdcopt.result import Objective
 from mdcopt.tolerances import OPTIMALITY_RTOL, proves, proving_bound
 
@@ -124,6 +130,7 @@ class ArcLoop:
         self.below_s = _bar(self.model, ctx)
         self.opt = exact_highs()
         self.arcs = list(self.model.A)
+        self.legs = list(self.model.x.values())  # in the order of self.arcs
         self.found: ImprovingSolutions | None = None
         self.stop: BoundStop | None = None
         self.branches = route_branches(ctx.instance.m, ctx.objective)
@@ -186,40 +193,41 @@ class ArcLoop:
                 if res.termination_condition != TerminationCondition.optimal:
                     budget.check()
                     return value
-                res.solution_loader.load_vars()
                 value = float(res.best_objective_bound)
-                if not self._separate_lp():
+                if not self._separate_lp(primal_values(opt, res, self.legs)):
                     break
         except TimeUp:
             self._keep_lp_bound(fewest, most, value)
             raise
         return value
 
-    def _separate_lp(self) -> int:
-        """Add the connectivity cuts the LP solution breaks (and for ``makespan`` the
-        route-time cuts); once it breaks none, the energy cuts. Returns how many."""
-        sets = violated_sets(self.model, self.ctx.instance.n)
-        class_sets = violated_class_sets(self.model, self.data)
+    def _separate_lp(self, values: np.ndarray) -> int:
+        """Add the connectivity cuts the LP solution ``values`` (the legs in the order
+        of ``model.A``) breaks (and for ``makespan`` the route-time cuts); once it
+        breaks none, the energy cuts. Returns how many."""
+        sets = violated_sets(self.model, self.ctx.instance.n, values)
+        class_sets = violated_class_sets(self.model, self.data, values)
         for tasks in sets:
             cut_into(self.model, tasks)
         for c, nodes, t in class_sets:
             class_cut(self.model, c, nodes, t)
-        added = len(sets) + len(class_sets) + self._separate_route_time()
+        added = len(sets) + len(class_sets) + self._separate_route_time(values)
         if not added:
-            added = self.energy.separate()
+            added = self.energy.separate(values)
         self.cuts += added
         return added
 
-    def _separate_route_time(self) -> int:
+    def _separate_route_time(self, values: np.ndarray) -> int:
         """Makespan: the route-time cuts the LP solution breaks, with the best plan's
         makespan as the cap (a hair above it, so that float noise in the legs' sums
         never cuts off a plan as good)."""
         if self.route_time is None or self.ctx.routes is None:
             return 0
         if self.probe_cap_s is not None:
-            return self.route_time.separate(self.probe_cap_s, self.model.route_time_probe_cuts)
+            return self.route_time.separate(values, self.probe_cap_s,
+                                            self.model.route_time_probe_cuts)
         cap_s = self.ctx.value_s + OPTIMALITY_RTOL * max(1.0, self.ctx.value_s)
-        return self.route_time.separate(cap_s)
+        return self.route_time.separate(values, cap_s)
 
     @contextmanager
     def probing(self) -> Iterator[None]:
@@ -346,7 +354,7 @@ class ArcLoop:
             set_plan(self.model, self.data, incumbent)
             self.opt.config.warmstart = True
         if self.found is None:
-            self.found = ImprovingSolutions(self.opt, [self.model.x[arc] for arc in self.arcs])
+            self.found = ImprovingSolutions(self.opt, self.legs)
             self.stop = BoundStop(self.opt)
         self.found.take()
         res = self._solve_to_the_best_plan()

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 from functools import partial
 
+import numpy as np
 import pyomo.environ as pyo
+from numpy.typing import NDArray
 
 from mdcopt.models.arcs.cuts import resource_cut
 from mdcopt.models.arcs.model import DEPOT, ArcModelData
@@ -56,10 +58,11 @@ class RouteTimeSeparator:
         self._legs = {c: class_legs(model, data, c, model.leg_s, partial(reach_s, data, c),
                                     partial(home_s, data, c)) for c in range(len(data.datas))}
 
-    def separate(self, cap_s: float, cuts: pyo.ConstraintList | None = None) -> int:
+    def separate(self, values: NDArray[np.float64], cap_s: float,
+                 cuts: pyo.ConstraintList | None = None) -> int:
         """Add the cuts (capacity ``cap_s``, to ``cuts``, by default
-        ``model.route_time_cuts``) of the sets the loaded LP solution breaks most;
-        returns how many were added."""
+        ``model.route_time_cuts``) of the sets the LP solution ``values`` (the legs in
+        the order of ``model.A``) breaks most; returns how many were added."""
         return separate_resource_cuts(
-            self.model, self._legs, lambda c: cap_s,
+            values, self._legs, lambda c: cap_s,
             lambda c, nodes: route_time_cut(self.model, self.data, c, nodes, cap_s, cuts))

@@ -60,6 +60,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pyomo.environ as pyo
+from numpy.typing import NDArray
 
 from mdcopt.instance import Instance
 from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
@@ -156,6 +157,35 @@ def makespan_rule(model: pyo.ConcreteModel, c: int) -> pyo.Expression:
     return model.z >= sum(model.leg_s[arc] * model.x[arc] for arc in model.arcs_of[c])
 
 
+@dataclass(frozen=True)
+class LegIndex:
+    """The legs of ``model.A`` as arrays, in its order (the order of
+    :func:`arc_values`): so that LP solutions are read as vectors."""
+
+    cls: NDArray[np.intp]  # the leg's class
+    tail: NDArray[np.intp]  # its nodes in the class (0: the depot)
+    head: NDArray[np.intp]
+    tail_task: NDArray[np.intp]  # its nodes over all classes (0: a depot, j + 1: task j)
+    head_task: NDArray[np.intp]
+
+
+def leg_index(arcs: list[tuple[int, int, int]], datas: list[ClassData]) -> LegIndex:
+    """The :class:`LegIndex` of the legs ``arcs`` of the classes ``datas``."""
+    cls, tail, head = np.array(arcs, dtype=np.intp).reshape(-1, 3).T
+    # Node b of class c is its task b - 1; over all classes, task j is node j + 1.
+    task_node = [np.concatenate([[0], d.tasks + 1]).astype(np.intp) for d in datas]
+    tail_task = np.array([task_node[c][a] for c, a in zip(cls, tail, strict=True)],
+                         dtype=np.intp)
+    head_task = np.array([task_node[c][b] for c, b in zip(cls, head, strict=True)],
+                         dtype=np.intp)
+    return LegIndex(cls, tail, head, tail_task, head_task)
+
+
+def arc_values(model: pyo.ConcreteModel) -> NDArray[np.float64]:
+    """The values of the leg variables, in the order of ``model.A`` (unset: 0)."""
+    return np.array([var.value or 0.0 for var in model.x.values()], dtype=float)
+
+
 @dataclass
 class ArcModelData:
     """What the loop needs next to the Pyomo model: the classes and their data."""
@@ -220,6 +250,7 @@ def build_arc_model(instance: Instance, objective: Objective = "avg", shorten: b
     model.arcs_of = {c: [arc for arc in arcs if arc[0] == c] for c in range(len(classes))}
     model.task_of = {(c, b + 1): int(t) for c, d in enumerate(datas)
                      for b, t in enumerate(d.tasks)}
+    model.leg_index = leg_index(arcs, datas)
     model.x = pyo.Var(model.A, domain=pyo.Binary, doc="1 if a UAV of the class flies the leg")
     model.every_task_once_15ef = pyo.Constraint(model.J, rule=every_task_once_rule,
                                                 doc="one leg into every task")

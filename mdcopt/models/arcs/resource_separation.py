@@ -36,7 +36,7 @@ class ClassLegs:
     """One class's legs as dense matrices over its nodes (0: the depot), with the
     resource each leg spends and the least spent before and after each node."""
 
-    arcs: list[tuple[int, int, int]]
+    positions: NDArray[np.intp]  # the legs' places in ``model.A``
     rows: NDArray[np.intp]
     cols: NDArray[np.intp]
     spent: NDArray[np.float64]  # the leg's resource (its head's service included)
@@ -48,22 +48,24 @@ def class_legs(model: pyo.ConcreteModel, data: ArcModelData, c: int, leg: pyo.Pa
                reach: Callable[[int], float], home: Callable[[int], float]) -> ClassLegs:
     """Class c's legs with the resource ``leg`` (a Pyomo Param over the legs) and the
     node functions ``reach`` and ``home`` of :func:`resource_cut`."""
+    index = model.leg_index
+    positions = np.flatnonzero(index.cls == c)
     arcs = list(model.arcs_of[c])
     size = data.datas[c].size
-    rows = np.array([a for _, a, _ in arcs], dtype=np.intp)
-    cols = np.array([b for _, _, b in arcs], dtype=np.intp)
+    rows, cols = index.tail[positions], index.head[positions]
     spent = np.zeros((size + 1, size + 1))
     spent[rows, cols] = [float(leg[arc]) for arc in arcs]
     nodes = range(size + 1)
-    return ClassLegs(arcs, rows, cols, spent, np.array([reach(v) for v in nodes]),
+    return ClassLegs(positions, rows, cols, spent, np.array([reach(v) for v in nodes]),
                      np.array([home(v) for v in nodes]))
 
 
-def flown(model: pyo.ConcreteModel, legs: ClassLegs) -> NDArray[np.float64]:
-    """The loaded LP solution's legs of one class as a dense matrix."""
-    values = np.zeros_like(legs.spent)
-    values[legs.rows, legs.cols] = [model.x[arc].value or 0.0 for arc in legs.arcs]
-    return values
+def flown(legs: ClassLegs, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One class's legs of the LP solution ``values`` (every leg, in the order of
+    ``model.A``) as a dense matrix."""
+    matrix = np.zeros_like(legs.spent)
+    matrix[legs.rows, legs.cols] = values[legs.positions]
+    return matrix
 
 
 class _CutTerms:
@@ -82,6 +84,15 @@ class _CutTerms:
         legs_out = np.where(outside[None, :], self.leaving, self.inner)
         return float(legs_out[inside].sum() + self.entering[np.ix_(outside, inside)].sum())
 
+    def gain(self, inside: NDArray[np.bool_], v: int) -> float:
+        """How much the violation grows when node ``v`` (outside) joins ``inside``: its
+        legs to the set turn from entering to inner, those to the rest start leaving,
+        and the same for its legs from the set and from the rest (an O(size) step of the
+        growth, where :meth:`violation` is O(size^2))."""
+        out_of_v = np.where(inside, self.inner[v] - self.entering[v], self.leaving[v])
+        into_v = np.where(inside, self.inner[:, v] - self.leaving[:, v], self.entering[:, v])
+        return float(out_of_v.sum() + into_v.sum())
+
 
 def violated_resource_sets(legs: ClassLegs, values: NDArray[np.float64], cap: float
                            ) -> list[set[int]]:
@@ -98,16 +109,18 @@ def violated_resource_sets(legs: ClassLegs, values: NDArray[np.float64], cap: fl
             continue
         inside = np.zeros(size + 1, dtype=bool)
         inside[t] = True
+        violation = terms.violation(inside)
+        pull = linked[t].copy()  # LP flow between each node and the set
         best, best_set = terms.threshold, None
         for _ in range(size - 1):
-            pull = linked[inside].sum(axis=0)
-            pull[inside] = -1.0
-            pull[DEPOT] = -1.0
-            v = int(np.argmax(pull))
-            if pull[v] <= 0.0:
+            candidates = np.where(inside, -1.0, pull)
+            candidates[DEPOT] = -1.0
+            v = int(np.argmax(candidates))
+            if candidates[v] <= 0.0:
                 break
+            violation += terms.gain(inside, v)
             inside[v] = True
-            violation = terms.violation(inside)
+            pull += linked[v]
             if violation > best:
                 best, best_set = violation, inside.copy()
         if best_set is not None:
@@ -116,14 +129,15 @@ def violated_resource_sets(legs: ClassLegs, values: NDArray[np.float64], cap: fl
     return [set(key) for key in ranked]
 
 
-def separate_resource_cuts(model: pyo.ConcreteModel, legs: Mapping[int, ClassLegs],
+def separate_resource_cuts(values: NDArray[np.float64], legs: Mapping[int, ClassLegs],
                            cap_of: Callable[[int], float],
                            add_cut: Callable[[int, set[int]], None]) -> int:
     """For each class c in ``legs``, call ``add_cut(c, S)`` for the sets S whose cut
-    (capacity ``cap_of(c)``) the loaded LP solution breaks most; returns how many."""
+    (capacity ``cap_of(c)``) the LP solution ``values`` (every leg, in the order of
+    ``model.A``) breaks most; returns how many."""
     added = 0
     for c, class_legs_ in legs.items():
-        for nodes in violated_resource_sets(class_legs_, flown(model, class_legs_), cap_of(c)):
+        for nodes in violated_resource_sets(class_legs_, flown(class_legs_, values), cap_of(c)):
             add_cut(c, nodes)
             added += 1
     return added
