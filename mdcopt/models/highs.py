@@ -99,6 +99,16 @@ def _run(opt: Any, model: Any, highs: Any, budget: TimeBudget, mip: bool) -> Any
         return opt.solve(model)
 
 
+def _columns(opt: Any, variables: list[Any]) -> np.ndarray | None:
+    """The HiGHS columns of ``variables`` in the persistent appsi solver ``opt`` (None
+    where ``opt`` does not expose its map)."""
+    var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
+    if var_map is None:
+        return None
+    return np.fromiter((var_map[id(v)] for v in variables), dtype=np.int64,
+                       count=len(variables))
+
+
 def primal_values(opt: Any, res: Any, variables: list[Any]) -> np.ndarray:
     """The values of ``variables`` in the solution of the last solve of the persistent
     appsi HiGHS ``opt`` (whose result is ``res``), as a vector, without loading them
@@ -107,13 +117,28 @@ def primal_values(opt: Any, res: Any, variables: list[Any]) -> np.ndarray:
     27 ms per LP round on an n = 50 arc model, measured on the edge cell, a third of
     the LP's own re-solve.)"""
     sol = getattr(opt, "_sol", None)
-    var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
-    if sol is not None and var_map is not None and getattr(sol, "value_valid", False):
-        columns = np.asarray(sol.col_value, dtype=float)
-        return columns[np.fromiter((var_map[id(v)] for v in variables), dtype=np.int64,
-                                   count=len(variables))]
+    columns = _columns(opt, variables)
+    if sol is not None and columns is not None and getattr(sol, "value_valid", False):
+        return np.asarray(sol.col_value, dtype=float)[columns]
     loaded = res.solution_loader.get_primals(variables)
     return np.array([loaded[v] for v in variables], dtype=float)
+
+
+def lp_reduced_costs(opt: Any, variables: list[Any]) -> tuple[float, np.ndarray] | None:
+    """The objective and the reduced costs of ``variables`` of the last solve of the
+    persistent appsi HiGHS ``opt``, if that solve was an LP HiGHS solved to optimality
+    with a valid dual solution; else None."""
+    import highspy
+
+    highs = getattr(opt, "_solver_model", None)
+    sol = getattr(opt, "_sol", None)
+    columns = _columns(opt, variables)
+    if highs is None or sol is None or columns is None or not getattr(sol, "dual_valid", False) \
+            or highs.getModelStatus() != highspy.HighsModelStatus.kOptimal \
+            or any(t != highspy.HighsVarType.kContinuous for t in highs.getLp().integrality_):
+        return None
+    objective = float(highs.getInfo().objective_function_value)
+    return objective, np.asarray(sol.col_dual, dtype=float)[columns]
 
 
 class BoundStop:

@@ -38,6 +38,7 @@ from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
 from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, primal_values
 from mdcopt.models.routes import cap_enumeration
+from mdcopt.tolerances import proves
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -642,3 +643,71 @@ def test_lp_values_read_from_highs_match_the_loaded_solution():
     res.solution_loader.load_vars()
     assert fast == pytest.approx(arc_values(model), abs=1e-12)
     assert fast.sum() > 0
+
+
+def test_a_set_entered_by_less_than_one_is_found_without_islands():
+    # The islands pass finds only sets the solution links to nothing; a set it enters
+    # by 0.3 from the depot is linked, and the max-flows must still find it.
+    instance = tiny(0, n_max=7)
+    model, data = build_arc_model(instance, "avg")
+    c, k, legs = 0, data.datas[0].size, set(model.A)
+    a, b = next((a, b) for a in range(1, k + 1) for b in range(1, k + 1) if a != b
+                and {(c, 0, a), (c, a, b), (c, b, a), (c, b, 0)} <= legs)
+    t = next(t for t in range(1, k + 1) if t not in (a, b) and {(c, 0, t), (c, t, 0)} <= legs)
+    for var in model.x.values():
+        var.set_value(0)
+    for leg, value in (((0, t), 1), ((t, 0), 1), ((0, a), 0.3), ((a, b), 1), ((b, a), 0.7),
+                       ((b, 0), 0.3)):
+        model.x[(c, *leg)].set_value(value)
+    # Every other task on a route of its own, so that no task is an island.
+    served = {int(data.datas[c].tasks[v - 1]) for v in (a, b, t)}
+    for j in set(range(instance.n)) - served:
+        cc, v = next((cc, v + 1) for cc, cd in enumerate(data.datas)
+                     for v in np.flatnonzero(cd.tasks == j).tolist()
+                     if {(cc, 0, v + 1), (cc, v + 1, 0)} <= legs)
+        model.x[cc, 0, v].set_value(1)
+        model.x[cc, v, 0].set_value(1)
+    values = arc_values(model)
+    tasks = {int(data.datas[c].tasks[v - 1]) for v in (a, b)}
+    assert any(tasks <= found for found in violated_sets(model, instance.n, values))
+    assert any(cc == c and {a, b} <= nodes
+               for cc, nodes, _ in violated_class_sets(model, data, values))
+
+
+def _fix_at_the_root(instance: Instance, incumbent: list[list[int]]):
+    ctx = SolveContext.create(instance, "avg", 60.0)
+    if not ctx.offer(incumbent, "test"):
+        return None
+    loop = driver_module.ArcLoop(ctx)
+    loop.root()
+    return loop
+
+
+def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent():
+    # The root LP fixes the legs whose reduced cost exceeds its gap to the incumbent.
+    # With the optimum as the incumbent (the gap is smallest, so most legs are fixed),
+    # none of its own legs may be fixed; with SC-MDC-TA-strict's plan (often worse), the
+    # loop must still find and prove the optimum, its bound counting below the plan's
+    # value.
+    from mdcopt.models.routing import heuristic_start
+
+    fixed = 0
+    for seed in range(12):
+        instance = shared_depot(seed) if seed % 2 else tiny(seed, n_max=7)
+        truth = brute_force(instance, "avg")
+        if truth is None:
+            continue
+        loop = _fix_at_the_root(instance, truth[1])
+        assert loop is not None
+        fixed += loop.fixed
+        assert loop.below_s == (loop.ctx.value_s if loop.fixed else math.inf)
+        set_plan(loop.model, loop.data, truth[1])
+        assert all(var.ub != 0 for var in loop.legs if var.value == 1), seed
+        loop = _fix_at_the_root(instance, heuristic_start(instance))
+        if loop is None:
+            continue
+        while loop.step():
+            pass
+        assert loop.ctx.value_s == pytest.approx(truth[0], rel=1e-9)
+        assert proves(min(loop.bound_s(), loop.below_s), loop.ctx.value_s)
+    assert fixed > 0

@@ -3,8 +3,9 @@ each is valid).
 
 * ``subtour_cuts``: DFJ in cut form (every task set is entered) and per class (a class
   enters a set at least as often as any task of it), separated exactly on LP
-  solutions by max-flow (:func:`violated_sets`, :func:`violated_class_sets`), and a
-  DFJ cut for each loop of an integer solution (:func:`subtour_cut`);
+  solutions (:func:`violated_sets`, :func:`violated_class_sets`: the solution's
+  islands apart from the depot where it has some, else by max-flow), and a DFJ cut for
+  each loop of an integer solution (:func:`subtour_cut`);
 * ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline;
 * ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`), one
   case of :func:`resource_cut` (the makespan's route-time cuts are the other:
@@ -224,8 +225,9 @@ def _islands(graph: object) -> list[set[int]]:
 def violated_sets(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
                   tol: float = FRACTIONAL_TOL) -> list[set[int]]:
     """Task sets S that the (fractional) solution ``values`` (the legs in the order of
-    ``model.A``, :func:`arc_values`) enters less than once, by a max-flow from the
-    depots to each task (exact separation of the DFJ cuts)."""
+    ``model.A``, :func:`arc_values`) enters less than once: its islands (:func:`_islands`)
+    if it has any, else by a max-flow from the depots to each task. Empty only if the
+    solution breaks no DFJ cut (an exact separation)."""
     index = model.leg_index
     on = (values > tol) & (index.head != DEPOT)
     cap = np.zeros((n + 1, n + 1))
@@ -248,8 +250,9 @@ def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData,
                         values: NDArray[np.float64], tol: float = FRACTIONAL_TOL
                         ) -> list[tuple[int, set[int], int]]:
     """(class c, node set S, node t in S) where c's legs in ``values`` (as for
-    :func:`violated_sets`) enter S less than they enter t (a generalised DFJ cut,
-    exact separation by max-flow from c's depot)."""
+    :func:`violated_sets`) enter S less than they enter t (a generalised DFJ cut): per
+    class, the islands of its legs that it enters if there are any, else by max-flow
+    from c's depot (an exact separation, as :func:`violated_sets`)."""
     index = model.leg_index
     on = (values > tol) & (index.head != DEPOT)
     found: list[tuple[int, set[int], int]] = []

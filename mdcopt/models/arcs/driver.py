@@ -71,6 +71,7 @@ from mdcopt.models.highs import (
     BoundStop,
     ImprovingSolutions,
     exact_highs,
+    lp_reduced_costs,
     primal_values,
     solve_appsi,
 )
@@ -81,6 +82,11 @@ LP_CUT_ROUNDS = 200
 """Separation rounds of one LP before its integer solve."""
 
 FAILURES_TO_GIVE_UP = 3
+
+FIXING_RTOL = 1e-5
+"""A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
+best plan's value: the bound of a plan through the LP's duals holds up to HiGHS's
+tolerances (1e-7 on each reduced cost, 1e-9 on the rows), summed over a plan's legs."""
 
 TIME_FLOW_GAP_SHARE = 0.25
 """Share of the root LP's gap to the best plan the time flows must close to stay in."""
@@ -144,6 +150,7 @@ class ArcLoop:
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
+        self.fixed = 0  # legs fixed to 0 by their reduced costs at the root
 
     @property
     def time_flows(self) -> bool:
@@ -280,6 +287,7 @@ class ArcLoop:
         if value is None:
             return
         self.raise_root(value, "arc root LP")
+        self._fix_by_reduced_costs()
         if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
             self._try_time_flows(value, self.ctx.budget.elapsed_s() - started)
         self.probes = probe_caps(self)
@@ -290,6 +298,30 @@ class ArcLoop:
         for branch in self.branches:
             branch.bound_s = max(branch.bound_s, value)
         self._report_bound(source)
+
+    def _fix_by_reduced_costs(self) -> None:
+        """Fix to 0 the legs whose reduced cost in the root LP just solved exceeds the
+        gap between it and the best plan (for ``avg`` on the real legs). By LP duality a
+        plan is worth at least the LP's value plus the reduced cost of any leg it flies,
+        so a plan that flies such a leg costs more than the best plan: the model keeps
+        every plan at least as good, and its bound holds below that plan's value
+        (``below_s``, as for the legs :func:`_bar` bars; ``paper/exact.md``,
+        section 4)."""
+        ctx = self.ctx
+        if ctx.routes is None or ctx.shortened or ctx.objective != "avg":
+            return
+        lp = lp_reduced_costs(self.opt, self.legs)
+        if lp is None:
+            return
+        value_s, reduced = lp
+        upper_s = ctx.value_s
+        room = upper_s - value_s + FIXING_RTOL * max(1.0, upper_s)
+        fixed = np.flatnonzero(reduced > room)
+        for i in fixed.tolist():
+            self.legs[i].setub(0)
+        self.fixed += int(fixed.size)
+        if fixed.size:
+            self.below_s = min(self.below_s, upper_s)
 
     def _try_time_flows(self, without: float, root_s: float) -> None:
         """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the
@@ -423,6 +455,7 @@ class ArcLoop:
         """Closed when every branch is; infeasible when they all closed without a plan."""
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
                               arc_stopped_at_plan=self.stopped,
+                              arc_fixed_legs=self.fixed,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
@@ -469,5 +502,6 @@ def solve_arcs(ctx: SolveContext) -> Outcome:
         pass
     outcome = loop.outcome()
     ctx.note(f"arc model: {loop.rounds} integer solves ({loop.stopped} stopped at the best "
-             f"plan), {loop.cuts} cuts")
+             f"plan), {loop.cuts} cuts, {loop.fixed} of {len(loop.legs)} legs fixed by "
+             f"reduced costs")
     return outcome
