@@ -688,10 +688,10 @@ def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent()
     # With the optimum as the incumbent (the gap is smallest, so most legs are fixed),
     # none of its own legs may be fixed; with SC-MDC-TA-strict's plan (often worse), the
     # loop must still find and prove the optimum, its bound counting below the plan's
-    # value.
+    # value, and fix more legs once the optimum is offered.
     from mdcopt.models.routing import heuristic_start
 
-    fixed = 0
+    fixed = refixed = 0
     for seed in range(12):
         instance = shared_depot(seed) if seed % 2 else tiny(seed, n_max=7)
         truth = brute_force(instance, "avg")
@@ -706,8 +706,11 @@ def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent()
         loop = _fix_at_the_root(instance, heuristic_start(instance))
         if loop is None:
             continue
+        before = loop.fixed
+        loop.ctx.offer(truth[1], "the optimum")  # a better plan: the next step fixes more
         while loop.step():
-            pass
+            assert loop.fixing is None or loop.fixing.upper_s == loop.ctx.value_s
+        refixed += loop.fixed > before
         assert loop.ctx.value_s == pytest.approx(truth[0], rel=1e-9)
         assert proves(min(loop.bound_s(), loop.below_s), loop.ctx.value_s)
-    assert fixed > 0
+    assert fixed > 0 and refixed > 0

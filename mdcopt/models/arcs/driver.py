@@ -6,12 +6,14 @@ for the improving solutions HiGHS reported on the way
 (:class:`mdcopt.models.highs.ImprovingSolutions`).
 
 1. **Root.** The LP over every number of routes with every violated connectivity cut
-   (separated exactly by max-flow), then the energy cuts it breaks
+   (separated exactly: islands, else max-flow), then the energy cuts it breaks
    (:class:`mdcopt.models.arcs.cuts.EnergySeparator`; every LP of the loop does the
    same): a bound for all branches, so the reported bound is
    never the trivial one once the root is solved (and an LP the time limit stops keeps
-   its last round's bound). Where the deadlines bind (the root LP with them as time
-   flows closes a quarter of its gap to the best plan), the flows stay in the model
+   its last round's bound). For ``avg``, its reduced costs fix the legs no plan as good
+   as the best one flies (:meth:`ArcLoop._fix_by_reduced_costs`; more with each better
+   plan). Where the deadlines bind (the root LP with them as time flows closes a
+   quarter of its gap to the best plan), the flows stay in the model
    and no integer solution is late (:func:`ArcLoop._try_time_flows`). For
    ``makespan``, cap probes then raise the root bound with the route-time cuts at caps
    below the best plan (:mod:`mdcopt.models.arcs.cap_probes`).
@@ -115,6 +117,17 @@ class Branch:
         return self.failures >= FAILURES_TO_GIVE_UP
 
 
+@dataclass
+class RootFixing:
+    """The root LP's value and reduced costs (legs in the order of ``model.A``), the
+    legs they fixed, and the plan's value of the last fixing."""
+
+    value_s: float
+    reduced: np.ndarray
+    fixed: np.ndarray  # bool per leg
+    upper_s: float = math.inf
+
+
 def route_branches(m: int, objective: Objective) -> list[Branch]:
     """One branch per number of routes for ``avg``, whose relaxation favours too few,
     overlong routes; one for every count for ``makespan``, where fewer routes only
@@ -150,7 +163,7 @@ class ArcLoop:
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
-        self.fixed = 0  # legs fixed to 0 by their reduced costs at the root
+        self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
 
     @property
     def time_flows(self) -> bool:
@@ -301,27 +314,37 @@ class ArcLoop:
 
     def _fix_by_reduced_costs(self) -> None:
         """Fix to 0 the legs whose reduced cost in the root LP just solved exceeds the
-        gap between it and the best plan (for ``avg`` on the real legs). By LP duality a
-        plan is worth at least the LP's value plus the reduced cost of any leg it flies,
-        so a plan that flies such a leg costs more than the best plan: the model keeps
-        every plan at least as good, and its bound holds below that plan's value
-        (``below_s``, as for the legs :func:`_bar` bars; ``paper/exact.md``,
-        section 4)."""
+        gap between it and the best plan (for ``avg`` on the real legs), and keep the
+        reduced costs to fix more when a better plan comes (:meth:`_fix_below`)."""
         ctx = self.ctx
         if ctx.routes is None or ctx.shortened or ctx.objective != "avg":
             return
         lp = lp_reduced_costs(self.opt, self.legs)
-        if lp is None:
-            return
-        value_s, reduced = lp
-        upper_s = ctx.value_s
-        room = upper_s - value_s + FIXING_RTOL * max(1.0, upper_s)
-        fixed = np.flatnonzero(reduced > room)
-        for i in fixed.tolist():
+        if lp is not None:
+            self.fixing = RootFixing(*lp, fixed=np.zeros(len(self.legs), dtype=bool))
+            self._fix_below(ctx.value_s)
+
+    def _fix_below(self, upper_s: float) -> None:
+        """Fix the legs that no plan worth at most ``upper_s`` flies. By LP duality a
+        plan is worth at least the root LP's value plus the reduced cost of any leg it
+        flies; so the model keeps every plan worth at most ``upper_s``, and its bound
+        holds below that value (``below_s``, as for the legs :func:`_bar` bars;
+        ``paper/exact.md``, section 4)."""
+        fixing = self.fixing
+        assert fixing is not None
+        room = upper_s - fixing.value_s + FIXING_RTOL * max(1.0, upper_s)
+        new = (fixing.reduced > room) & ~fixing.fixed
+        for i in np.flatnonzero(new).tolist():
             self.legs[i].setub(0)
-        self.fixed += int(fixed.size)
-        if fixed.size:
+        fixing.fixed |= new
+        fixing.upper_s = upper_s
+        if fixing.fixed.any():
             self.below_s = min(self.below_s, upper_s)
+
+    @property
+    def fixed(self) -> int:
+        """Legs fixed to 0 by their reduced costs."""
+        return 0 if self.fixing is None else int(self.fixing.fixed.sum())
 
     def _try_time_flows(self, without: float, root_s: float) -> None:
         """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the
@@ -355,6 +378,8 @@ class ArcLoop:
     # ----- branches ---------------------------------------------------------------------
     def step(self) -> bool:
         """One round on the open branch with the lowest bound; False when none is open."""
+        if self.fixing is not None and self.ctx.value_s < self.fixing.upper_s:
+            self._fix_below(self.ctx.value_s)  # a better plan: more legs can go
         for branch in self.branches:
             if not branch.closed and self._reached(branch):
                 branch.closed = True
