@@ -684,9 +684,9 @@ def _fix_at_the_root(instance: Instance, incumbent: list[list[int]]):
 
 
 def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent():
-    # The root LP fixes the legs whose reduced cost exceeds its gap to the incumbent.
-    # With the optimum as the incumbent (the gap is smallest, so most legs are fixed),
-    # none of its own legs may be fixed; with SC-MDC-TA-strict's plan (often worse), the
+    # The root LP, then each branch's, fixes the legs whose reduced cost exceeds its gap
+    # to the incumbent. With the optimum as the incumbent (the gap is smallest, so most
+    # legs are fixed), none of its own legs may be fixed; with SC-MDC-TA-strict's plan (often worse), the
     # loop must still find and prove the optimum, its bound counting below the plan's
     # value, and fix more legs once the optimum is offered.
     from mdcopt.models.routing import heuristic_start
@@ -699,10 +699,17 @@ def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent()
             continue
         loop = _fix_at_the_root(instance, truth[1])
         assert loop is not None
-        fixed += loop.fixed
         assert loop.below_s == (loop.ctx.value_s if loop.fixed else math.inf)
         set_plan(loop.model, loop.data, truth[1])
-        assert all(var.ub != 0 for var in loop.legs if var.value == 1), seed
+        flown = np.array([var.value == 1 for var in loop.legs])
+        assert not (loop.shut & flown).any(), seed
+        routes = sum(1 for route in truth[1] if route)
+        while loop.step():  # and none in the branches its number of routes belongs to
+            assert not (loop.shut & flown).any(), seed
+            assert not any((b.fixed & flown).any() for b in loop.branches
+                           if b.fixed is not None and b.fewest <= routes <= b.most), seed
+        fixed += loop.fixed + loop.branch_fixed
+        assert proves(min(loop.bound_s(), loop.below_s), loop.ctx.value_s)
         loop = _fix_at_the_root(instance, heuristic_start(instance))
         if loop is None:
             continue

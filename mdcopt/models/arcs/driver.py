@@ -110,6 +110,7 @@ class Branch:
     closed: bool = False
     failures: int = 0
     lp_solved: bool = False  # its LP has been solved once (with the cuts of then)
+    fixed: np.ndarray | None = None  # legs its own LP's reduced costs fixed (bool per leg)
 
     @property
     def given_up(self) -> bool:
@@ -164,6 +165,10 @@ class ArcLoop:
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
+        # Legs at an upper bound of 0 in every branch (barred, or fixed at the root), and
+        # those at 0 now (with the fixings of the branch solved last).
+        self.shut = np.array([var.ub == 0 for var in self.legs], dtype=bool)
+        self.at_zero = self.shut.copy()
 
     @property
     def time_flows(self) -> bool:
@@ -332,19 +337,51 @@ class ArcLoop:
         ``paper/exact.md``, section 4)."""
         fixing = self.fixing
         assert fixing is not None
-        room = upper_s - fixing.value_s + FIXING_RTOL * max(1.0, upper_s)
-        new = (fixing.reduced > room) & ~fixing.fixed
-        for i in np.flatnonzero(new).tolist():
-            self.legs[i].setub(0)
+        new = self._shut_legs(fixing.value_s, fixing.reduced, upper_s, ~self.shut)
         fixing.fixed |= new
         fixing.upper_s = upper_s
-        if fixing.fixed.any():
+        self.shut |= new
+
+    def _shut_legs(self, value_s: float, reduced: np.ndarray, upper_s: float,
+                   among: np.ndarray) -> np.ndarray:
+        """Give an upper bound of 0 to the legs of ``among`` (a mask) whose reduced cost
+        (in an LP of value ``value_s``) exceeds the gap to ``upper_s``; returns them."""
+        room = upper_s - value_s + FIXING_RTOL * max(1.0, upper_s)
+        new = (reduced > room) & among
+        for i in np.flatnonzero(new).tolist():
+            self.legs[i].setub(0)
+        self.at_zero |= new
+        if new.any():
             self.below_s = min(self.below_s, upper_s)
+        return new
+
+    def _enter(self, branch: Branch) -> None:
+        """Set the legs at 0 to those of every branch and ``branch``'s own."""
+        want = self.shut if branch.fixed is None else self.shut | branch.fixed
+        for i in np.flatnonzero(want != self.at_zero).tolist():
+            self.legs[i].setub(0 if want[i] else None)
+        self.at_zero = want.copy()
+
+    def _fix_branch(self, branch: Branch) -> None:
+        """Fix the legs whose reduced cost in the branch's LP just solved exceeds its gap
+        to the best plan: as at the root (:meth:`_fix_below`), for the branch's plans."""
+        if self.fixing is None or self.ctx.routes is None:
+            return  # no fixing at the root (makespan, shortened legs), none here
+        lp = lp_reduced_costs(self.opt, self.legs)
+        if lp is not None:
+            new = self._shut_legs(*lp, self.ctx.value_s, ~self.at_zero)
+            branch.fixed = new if branch.fixed is None else branch.fixed | new
 
     @property
     def fixed(self) -> int:
-        """Legs fixed to 0 by their reduced costs."""
+        """Legs fixed to 0 by the root LP's reduced costs."""
         return 0 if self.fixing is None else int(self.fixing.fixed.sum())
+
+    @property
+    def branch_fixed(self) -> int:
+        """The most legs a branch's own LP fixed."""
+        return max((int(b.fixed.sum()) for b in self.branches if b.fixed is not None),
+                   default=0)
 
     def _try_time_flows(self, without: float, root_s: float) -> None:
         """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the
@@ -390,6 +427,7 @@ class ArcLoop:
         # bound of its branch above the root's), then the lowest branch's integer model.
         fresh = [b for b in open_ if not b.lp_solved]
         branch = fresh[0] if fresh else min(open_, key=lambda b: (b.bound_s, b.fewest))
+        self._enter(branch)
         value = self.lp_with_cuts(branch.fewest, branch.most)
         if value is None:
             branch.failures += 1
@@ -399,8 +437,10 @@ class ArcLoop:
         if math.isinf(value):
             branch.closed = True
         self._report_bound("arc branch LP")
-        if not fresh and not branch.closed and not self._reached(branch):
-            self._integer(branch)
+        if not branch.closed and not self._reached(branch):
+            self._fix_branch(branch)
+            if not fresh:
+                self._integer(branch)
         return True
 
     def _integer(self, branch: Branch) -> None:
@@ -481,6 +521,7 @@ class ArcLoop:
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
                               arc_stopped_at_plan=self.stopped,
                               arc_fixed_legs=self.fixed,
+                              arc_branch_fixed_legs=self.branch_fixed,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
@@ -527,6 +568,6 @@ def solve_arcs(ctx: SolveContext) -> Outcome:
         pass
     outcome = loop.outcome()
     ctx.note(f"arc model: {loop.rounds} integer solves ({loop.stopped} stopped at the best "
-             f"plan), {loop.cuts} cuts, {loop.fixed} of {len(loop.legs)} legs fixed by "
-             f"reduced costs")
+             f"plan), {loop.cuts} cuts, {loop.fixed} of {len(loop.legs)} legs fixed by the "
+             f"root's reduced costs (up to {loop.branch_fixed} more in a branch)")
     return outcome
