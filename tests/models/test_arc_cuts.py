@@ -686,9 +686,9 @@ def _fix_at_the_root(instance: Instance, incumbent: list[list[int]]):
 def test_legs_fixed_by_reduced_costs_keep_every_plan_better_than_the_incumbent():
     # The root LP, then each branch's, fixes the legs whose reduced cost exceeds its gap
     # to the incumbent. With the optimum as the incumbent (the gap is smallest, so most
-    # legs are fixed), none of its own legs may be fixed; with SC-MDC-TA-strict's plan (often worse), the
-    # loop must still find and prove the optimum, its bound counting below the plan's
-    # value, and fix more legs once the optimum is offered.
+    # legs are fixed), none of its own legs may be fixed; with SC-MDC-TA-strict's plan
+    # (often worse), the loop must still find and prove the optimum, its bound counting
+    # below the plan's value, and fix more legs once the optimum is offered.
     from mdcopt.models.routing import heuristic_start
 
     fixed = refixed = 0
