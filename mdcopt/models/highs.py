@@ -180,10 +180,10 @@ class ImprovingSolutions:
         self.solutions: list[np.ndarray] = []
         self._cols: np.ndarray | None = None
         highs = getattr(opt, "_solver_model", None)
-        var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
-        if highs is None or var_map is None or not hasattr(highs, "cbMipImprovingSolution"):
+        columns = _columns(opt, variables)
+        if highs is None or columns is None or not hasattr(highs, "cbMipImprovingSolution"):
             return
-        self._cols = np.array([var_map[id(v)] for v in variables], dtype=np.int64)
+        self._cols = columns
         highs.cbMipImprovingSolution.subscribe(self._record)
 
     @property
