@@ -195,7 +195,9 @@ def _incumbent(ctx: SolveContext) -> None:
     from its own first solution (:func:`mdcopt.models.routing.ortools_searches`); then,
     for the mean without drops and where the limit leaves time for it, PyVRP's from
     SC-MDC-TA-strict's plan (:func:`mdcopt.models.pyvrp_search.pyvrp_budget_s`). Neither
-    code's plan is the better one everywhere (``paper/exact.md``, section 5)."""
+    code's plan is the better one everywhere (``paper/exact.md``, section 5). Each
+    search also stops at a count of solutions or iterations for its share, so that
+    where the count comes first the plans are the same on every run."""
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
     n, limit_s = ctx.instance.n, ctx.budget.limit_s
@@ -203,14 +205,15 @@ def _incumbent(ctx: SolveContext) -> None:
     start = heuristic_start(ctx.instance)
     ctx.offer(start, "SC-MDC-TA-strict")
     for name, routes in ortools_searches(ctx.instance, ctx.objective, share, start,
-                                         ctx.allow_drop):
+                                         ctx.allow_drop, counted=True):
         ctx.offer(routes, f"OR-Tools from {name}")
     if ctx.objective == "avg" and not ctx.allow_drop:
         from mdcopt.models.pyvrp_search import pyvrp_budget_s, pyvrp_routes
 
         pyvrp_s = pyvrp_budget_s(n, limit_s)
         if pyvrp_s > 0.0:
-            ctx.offer(pyvrp_routes(ctx.instance, ctx.budget.share(pyvrp_s), start), "PyVRP")
+            ctx.offer(pyvrp_routes(ctx.instance, ctx.budget.share(pyvrp_s), start,
+                                   counted=True), "PyVRP")
     if not ctx.shortened and ctx.routes is not None:  # a relaxed value is not a plan's
         ctx.stats["incumbent_s"] = ctx.value_s
 

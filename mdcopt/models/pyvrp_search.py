@@ -34,6 +34,7 @@ import numpy as np
 import pyvrp
 from pyvrp import Location, Profile
 from pyvrp.exceptions import PenaltyBoundWarning
+from pyvrp.stop import MaxIterations, MultipleCriteria
 
 from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate, no_plan_result
@@ -140,12 +141,21 @@ class _BudgetStop:
         return self.budget.expired
 
 
+ITERATIONS_PER_S = 600.0
+"""Iterations a counted search (:func:`pyvrp_routes`) may make per second of its share.
+Measured here (PyVRP 0.14, one core, 3 s, the centre, edge and corner take-offs):
+1,900-3,800 iterations/s at n = 20, 750-1,650 at n = 50 and 800-1,020 at n = 100, so
+that most counted searches stop at the count a little before their share ends."""
+
+
 def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]] | None = None,
-                 seed: int = 0) -> list[list[int]] | None:
+                 seed: int = 0, counted: bool = False) -> list[list[int]] | None:
     """Routes (task indices per UAV) of PyVRP's best feasible plan within ``budget``
     (warm-started from ``initial``, a plan that serves every task), or ``None``.
 
-    The objective is ``avg`` (see the module)."""
+    With ``counted``, the search also stops after :data:`ITERATIONS_PER_S` iterations
+    per second of the budget: where that comes first, the plan is the same on every
+    run. The objective is ``avg`` (see the module)."""
     n, m = instance.n, instance.m
     if n == 0:
         return [[] for _ in range(m)]
@@ -155,8 +165,12 @@ def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]
         # Its penalties at their cap only say that no feasible plan was found yet: the
         # result below says so too.
         warnings.simplefilter("ignore", PenaltyBoundWarning)
-        result = pyvrp.solve(problem.data, _BudgetStop(budget), seed=seed,
-                             collect_stats=False, initial_solution=start)
+        stop: _BudgetStop | MultipleCriteria = _BudgetStop(budget)
+        if counted:
+            iterations = max(1, int(ITERATIONS_PER_S * budget.limit_s))
+            stop = MultipleCriteria([stop, MaxIterations(iterations)])
+        result = pyvrp.solve(problem.data, stop, seed=seed, collect_stats=False,
+                             initial_solution=start)
     if not result.is_feasible():
         return None
     routes: list[list[int]] = [[] for _ in range(m)]

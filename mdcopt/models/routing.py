@@ -59,6 +59,22 @@ def incumbent_budget_s(n: int, time_limit_s: float, objective: Objective = "avg"
     return min(most_s, 0.5 + factor * 0.004 * n * n, max(0.5, 0.1 * time_limit_s))
 
 
+SOLUTIONS_PER_S_N15 = 55_000.0
+"""Solutions a counted search (:func:`search_solution_limit`) may find per second of
+its share, times n^-1.5. Measured here (OR-Tools 9.15, one core, guided local search,
+both starts, the centre, edge and corner take-offs): about 1,060 solutions/s at
+n = 20, 200-250 at n = 50 and 56-93 at n = 100; 420 solutions took 1.4-2.5 s at
+n = 50. At n = 50 a 3 s share allows 466, so most searches there stop at the count a
+little before the share ends; a slower machine reaches the share first, and then its
+plans depend on the time as before."""
+
+
+def search_solution_limit(n: int, share_s: float) -> int:
+    """How many solutions a counted OR-Tools search of ``share_s`` seconds may find
+    at n tasks (:data:`SOLUTIONS_PER_S_N15`)."""
+    return max(1, int(SOLUTIONS_PER_S_N15 * share_s / max(n, 1) ** 1.5))
+
+
 def _register(routing: pywrapcp.RoutingModel, manager: pywrapcp.RoutingIndexManager,
               table: np.ndarray) -> int:
     """A transit callback of a node-by-node integer table: a matrix OR-Tools reads in
@@ -87,11 +103,14 @@ def heuristic_start(instance: Instance) -> list[list[int]] | None:
 
 def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
                    allow_drop: bool = False, initial: list[list[int]] | None = None,
-                   budget: TimeBudget | None = None) -> list[list[int]] | None:
+                   budget: TimeBudget | None = None, solution_limit: int | None = None
+                   ) -> list[list[int]] | None:
     """Routes (task indices per UAV) found by OR-Tools, or ``None`` if it found none.
 
     With ``budget``, the search gets at most what is left of it (instead of
-    ``time_limit_s``) and stops when the budget is interrupted (Ctrl-C)."""
+    ``time_limit_s``) and stops when the budget is interrupted (Ctrl-C). With
+    ``solution_limit``, it also stops after that many solutions: a search that stops
+    there, not at the time limit, gives the same plan on every run."""
     n, m = instance.n, instance.m
     if n == 0:
         return [[] for _ in range(m)]
@@ -158,6 +177,8 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
     if budget is not None:
         time_limit_s = budget.left_s()
     params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
+    if solution_limit is not None:
+        params.solution_limit = solution_limit
     # The transit tables are read in C++; Python (and so the budget's Ctrl-C handler,
     # which calls CancelSearch: the search ends with its best solution) runs at each
     # solution the search finds.
@@ -183,8 +204,8 @@ def ortools_routes(instance: Instance, objective: Objective = "avg", time_limit_
 
 
 def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudget,
-                     start: list[list[int]] | None, allow_drop: bool = False
-                     ) -> list[tuple[str, list[list[int]]]]:
+                     start: list[list[int]] | None, allow_drop: bool = False,
+                     counted: bool = False) -> list[tuple[str, list[list[int]]]]:
     """OR-Tools' plans within ``budget``, as (where its search started, routes): half of
     the time from ``start`` (SC-MDC-TA-strict's plan, :func:`heuristic_start`), half
     from OR-Tools' own first solution; without ``start``, all of it from OR-Tools' own
@@ -192,7 +213,11 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
     returned unless ``allow_drop``). Neither start is the better one
     everywhere: n = 50, 3 s each, the centre take-off scenarios of
     ``benchmarks/exact.py`` seeds 0 and 2 give 130.775 and 128.635 from SC-MDC-TA-strict's
-    plan, 132.003 and 124.390 (the optimum) from OR-Tools' own."""
+    plan, 132.003 and 124.390 (the optimum) from OR-Tools' own.
+
+    With ``counted``, each search also stops after :func:`search_solution_limit`
+    solutions for its share: where that comes first, the plans are the same on every
+    run (the exact solver's incumbents)."""
     if start is not None:
         starts: list[tuple[str, list[list[int]] | None, bool]] = [
             ("SC-MDC-TA-strict's plan", start, allow_drop),
@@ -204,12 +229,15 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
         # solution, and its local search puts the tasks back in (paper/exact.md, §5).
         starts = [("its own first solution, tasks droppable", None, True)]
     plans = []
+    # From the even split at the start, not from the time left: a search that stopped
+    # at its count would otherwise change the next one's.
+    limit = search_solution_limit(instance.n, budget.limit_s / len(starts)) if counted else None
     for i, (name, initial, droppable) in enumerate(starts):
         share = budget.share(budget.left_s() / (len(starts) - i))  # an even part of what is left
         if share.expired:
             break
         routes = ortools_routes(instance, objective, allow_drop=droppable, initial=initial,
-                                budget=share)
+                                budget=share, solution_limit=limit)
         if routes is not None and (allow_drop or sum(map(len, routes)) == instance.n):
             plans.append((name, routes))
     return plans

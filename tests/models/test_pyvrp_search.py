@@ -96,3 +96,18 @@ def test_pyvrp_refuses_what_it_cannot_honour(options):
     instance = tiny(0)
     with pytest.raises(OptionError):
         solve(instance, "pyvrp", options.pop("objective", "avg"), **options)
+
+
+def test_a_counted_search_stops_at_its_count_with_the_same_plan():
+    # 2 s of budget allow 1,200 iterations, which take well under a second at n = 30
+    # (about 2,000 a second here): the count ends both runs, so they agree.
+    import time
+
+    instance = generate(4, ScenarioConfig(tasks=30))
+    start = heuristic_start(instance)
+    plans = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        plans.append(pyvrp_routes(instance, TimeBudget(2.0), start, counted=True))
+        assert time.perf_counter() - t0 < 1.6  # the count, not the budget, stopped it
+    assert plans[0] is not None and plans[0] == plans[1]

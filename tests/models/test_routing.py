@@ -87,3 +87,29 @@ def test_ortools_finds_a_plan_under_tight_deadlines():
     assert plans and all(sum(map(len, routes)) == instance.n for _, routes in plans)
     scored = evaluate(instance, Plan.from_indices(instance, plans[0][1]), objective="avg")
     assert scored.feasible
+
+
+def test_a_counted_search_stops_at_its_count_with_the_same_plan():
+    # The exact solver's incumbents: a search that stops at its count of solutions
+    # gives the same plan whatever time it had left (here 5 s or 20 s; uncounted, the
+    # 20 s search would go on improving).
+    import time
+
+    from mdcopt.models.routing import heuristic_start, ortools_routes
+
+    instance = generate(2, ScenarioConfig(tasks=40))
+    start = heuristic_start(instance)
+    plans = []
+    for limit_s in (5.0, 20.0):
+        t0 = time.perf_counter()
+        plans.append(ortools_routes(instance, "avg", limit_s, initial=start, solution_limit=150))
+        assert time.perf_counter() - t0 < 0.8 * limit_s  # the count stopped it
+    assert plans[0] is not None and plans[0] == plans[1]
+
+
+def test_search_solution_limit_grows_with_the_share_and_falls_with_n():
+    from mdcopt.models.routing import search_solution_limit
+
+    assert abs(search_solution_limit(50, 6.0) - 2 * search_solution_limit(50, 3.0)) <= 1
+    assert search_solution_limit(100, 3.0) < search_solution_limit(50, 3.0)
+    assert search_solution_limit(50, 0.0) == 1
