@@ -59,14 +59,15 @@ def incumbent_budget_s(n: int, time_limit_s: float, objective: Objective = "avg"
     return min(most_s, 0.5 + factor * 0.004 * n * n, max(0.5, 0.1 * time_limit_s))
 
 
-SOLUTIONS_PER_S_N15 = 55_000.0
+SOLUTIONS_PER_S_N15 = 45_000.0
 """Solutions a counted search (:func:`search_solution_limit`) may find per second of
 its share, times n^-1.5. Measured here (OR-Tools 9.15, one core, guided local search,
 both starts, the centre, edge and corner take-offs): about 1,060 solutions/s at
-n = 20, 200-250 at n = 50 and 56-93 at n = 100; 420 solutions took 1.4-2.5 s at
-n = 50. At n = 50 a 3 s share allows 466, so most searches there stop at the count a
-little before the share ends; a slower machine reaches the share first, and then its
-plans depend on the time as before."""
+n = 20, 200-250 at n = 50 and 56-93 at n = 100. At n = 50 a 3 s share allows 381
+solutions; with 466 (55,000 here), the 60 s solves' two searches of the centre cell
+(seeds 0-19, two processes at a time) took 4.1-6.0 s of their 6 s, some of them the
+whole share. A slower machine reaches the share first, and then its plans depend on
+the time as before."""
 
 
 def search_solution_limit(n: int, share_s: float) -> int:
