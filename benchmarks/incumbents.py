@@ -15,9 +15,10 @@ seconds, and its % above the best of the splits:
 
 ``solve_exact`` runs OR-Tools for ``incumbent_budget_s`` (6 s at n = 50 with a 60 s
 limit, 10 s from 100 s on), then PyVRP for ``pyvrp_budget_s`` (none at 60 s, 10 s from
-200 s on): the better of ``ortools`` and ``pyvrp`` at 10 s is its plan at 600 s.
-SC-MDC-TA-strict's own time (about 1.5 s at n = 50) is outside the share, as in the
-solver.
+200 s on): the better of ``ortools`` and ``pyvrp`` at 10 s is its plan at 600 s,
+but for the count of solutions at which the solver's searches also stop (``counted``;
+the splits here are timed). SC-MDC-TA-strict's own time (about 1.5 s at n = 50) is
+outside the share, as in the solver.
 """
 
 from __future__ import annotations

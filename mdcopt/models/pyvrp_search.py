@@ -145,7 +145,8 @@ ITERATIONS_PER_S = 600.0
 """Iterations a counted search (:func:`pyvrp_routes`) may make per second of its share.
 Measured here (PyVRP 0.14, one core, 3 s, the centre, edge and corner take-offs):
 1,900-3,800 iterations/s at n = 20, 750-1,650 at n = 50 and 800-1,020 at n = 100, so
-that most counted searches stop at the count a little before their share ends."""
+that counted searches there stop at the count, after 35-80 % of their share (PyVRP's
+plans at n = 50 were the same after 3 s and 12 s on five centre and edge seeds)."""
 
 
 def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]] | None = None,
