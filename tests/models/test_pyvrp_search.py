@@ -99,11 +99,11 @@ def test_pyvrp_refuses_what_it_cannot_honour(options):
 
 
 def test_a_counted_search_stops_at_its_count_with_the_same_plan():
-    # 2 s of budget allow 1,200 iterations, which take well under a second at n = 30
-    # (about 2,000 a second here): the count ends both runs, so they agree.
+    # 2 s of budget allow 1,200 iterations, which take about half a second at n = 20
+    # (1,900-3,800 a second here): the count ends both runs, so they agree.
     import time
 
-    instance = generate(4, ScenarioConfig(tasks=30))
+    instance = generate(4, ScenarioConfig(tasks=20))
     start = heuristic_start(instance)
     plans = []
     for _ in range(2):
