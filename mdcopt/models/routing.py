@@ -216,9 +216,12 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
     ``benchmarks/exact.py`` seeds 0 and 2 give 130.775 and 128.635 from SC-MDC-TA-strict's
     plan, 132.003 and 124.390 (the optimum) from OR-Tools' own.
 
-    With ``counted``, each search also stops after :func:`search_solution_limit`
-    solutions for its share: where that comes first, the plans are the same on every
-    run (the exact solver's incumbents)."""
+    With ``counted``, each search with no task droppable also stops after
+    :func:`search_solution_limit` solutions for its share: where that comes first, the
+    plans are the same on every run (the exact solver's incumbents). A search with
+    droppable tasks stays timed: putting the tasks back in takes solutions of its own
+    (with ``--deadline-slack 0.1-0.4``, edge seed 0, 6 s: 172.166 counted against
+    166.406 timed)."""
     if start is not None:
         starts: list[tuple[str, list[list[int]] | None, bool]] = [
             ("SC-MDC-TA-strict's plan", start, allow_drop),
@@ -238,7 +241,7 @@ def ortools_searches(instance: Instance, objective: Objective, budget: TimeBudge
         if share.expired:
             break
         routes = ortools_routes(instance, objective, allow_drop=droppable, initial=initial,
-                                budget=share, solution_limit=limit)
+                                budget=share, solution_limit=None if droppable else limit)
         if routes is not None and (allow_drop or sum(map(len, routes)) == instance.n):
             plans.append((name, routes))
     return plans

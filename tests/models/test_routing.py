@@ -113,3 +113,28 @@ def test_search_solution_limit_grows_with_the_share_and_falls_with_n():
     assert abs(search_solution_limit(50, 6.0) - 2 * search_solution_limit(50, 3.0)) <= 1
     assert search_solution_limit(100, 3.0) < search_solution_limit(50, 3.0)
     assert search_solution_limit(50, 0.0) == 1
+
+
+def test_counted_searches_count_only_where_no_task_is_droppable(monkeypatch):
+    # Putting dropped tasks back in takes solutions of their own, so the droppable
+    # search (no SC-MDC-TA-strict plan to start from) stays timed.
+    from mdcopt.models import routing
+    from mdcopt.models.budget import TimeBudget
+
+    limits: list[tuple[bool, int | None]] = []
+
+    def record(instance, objective, allow_drop=False, initial=None, budget=None,
+               solution_limit=None):
+        limits.append((allow_drop, solution_limit))
+        return None
+
+    monkeypatch.setattr(routing, "ortools_routes", record)
+    instance = generate(3, ScenarioConfig(tasks=10, uavs=2))
+    routing.ortools_searches(instance, "avg", TimeBudget(1.0), [[0], [1]], counted=True)
+    routing.ortools_searches(instance, "avg", TimeBudget(1.0), None, counted=True)
+    routing.ortools_searches(instance, "avg", TimeBudget(1.0), [[0], [1]], allow_drop=True,
+                             counted=True)
+    routing.ortools_searches(instance, "avg", TimeBudget(1.0), [[0], [1]])
+    expected = routing.search_solution_limit(instance.n, 0.5)
+    assert limits == [(False, expected), (False, expected), (True, None), (True, None),
+                      (True, None), (False, None), (False, None)]
