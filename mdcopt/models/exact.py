@@ -196,8 +196,9 @@ def _incumbent(ctx: SolveContext) -> None:
     for the mean without drops and where the limit leaves time for it, PyVRP's from
     SC-MDC-TA-strict's plan (:func:`mdcopt.models.pyvrp_search.pyvrp_budget_s`). Neither
     code's plan is the better one everywhere (``paper/exact.md``, section 5). Each
-    search also stops at a count of solutions or iterations for its share, so that
-    where the count comes first the plans are the same on every run."""
+    search with no task droppable also stops at a count of solutions or iterations for
+    its share, so that where the count comes first the plans are the same on every run
+    (the droppable search stays timed: :func:`mdcopt.models.routing.ortools_searches`)."""
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
     n, limit_s = ctx.instance.n, ctx.budget.limit_s
