@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -45,18 +46,37 @@ def exact_highs() -> Any:
     return opt
 
 
+def interrupt_conditions(highs: Any) -> list[Callable[[Any], bool]]:
+    """The conditions under which the highspy object ``highs`` stops a run (each takes
+    the callback event; any true one stops it): one poll on its MIP, simplex and IPM
+    interrupt callbacks, hooked up on the first call. Append to the list to add one.
+
+    The poll sets HiGHS's interrupt flag to what the conditions say now, false as well
+    as true: HiGHS 1.16 keeps the flag from one run to the next, so a poll that only
+    raised it would stop the run after an interrupted one at its first poll (measured:
+    after a MIP :class:`BoundStop` ended, the arc loop's next LPs returned
+    "interrupted" at once, three times, and the loop gave up the branch: 3 UAVs,
+    seed 19, 60 s, not proven; ``paper/exact.md``, section 4)."""
+    conditions: list[Callable[[Any], bool]] | None = getattr(highs, "_mdcopt_stops", None)
+    if conditions is None:
+        conditions = []
+        highs._mdcopt_stops = conditions
+
+        def poll(event: Any) -> None:
+            event.data_in.user_interrupt = any(stop(event) for stop in conditions)
+
+        for name in INTERRUPT_CALLBACKS:
+            callback = getattr(highs, name, None)
+            if callback is not None:
+                callback.subscribe(poll)
+    return conditions
+
+
 def stop_on_interrupt(highs: Any, budget: TimeBudget) -> None:
     """Make a highspy object stop its MIP, simplex or IPM when ``budget`` is
     interrupted (Ctrl-C): HiGHS polls these callbacks, so it stops within a fraction
     of a second, with its best solution and bound so far."""
-    def poll(event: Any) -> None:
-        if budget.interrupted:
-            event.data_in.user_interrupt = True
-
-    for name in INTERRUPT_CALLBACKS:
-        callback = getattr(highs, name, None)
-        if callback is not None:
-            callback.subscribe(poll)
+    interrupt_conditions(highs).append(lambda event: budget.interrupted)
 
 
 def run_time_limit_s(highs: Any, seconds: float, mip: bool) -> float:
@@ -154,14 +174,16 @@ class BoundStop:
 
     def __init__(self, opt: Any):
         self.at_least = math.inf
-        callback = getattr(getattr(opt, "_solver_model", None), "cbMipInterrupt", None)
-        self.active = callback is not None
-        if callback is not None:
-            callback.subscribe(self._poll)
+        highs = getattr(opt, "_solver_model", None)
+        self.active = getattr(highs, "cbMipInterrupt", None) is not None
+        if self.active:
+            interrupt_conditions(highs).append(self._reached)
 
-    def _poll(self, event: Any) -> None:
-        if float(event.data_out.mip_dual_bound) >= self.at_least:
-            event.data_in.user_interrupt = True
+    def _reached(self, event: Any) -> bool:
+        import highspy
+
+        return (event.callback_type == highspy.cb.HighsCallbackType.kCallbackMipInterrupt
+                and float(event.data_out.mip_dual_bound) >= self.at_least)
 
 
 class ImprovingSolutions:

@@ -34,9 +34,16 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
+from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
-from mdcopt.models.highs import BoundStop, ImprovingSolutions, exact_highs, primal_values
+from mdcopt.models.highs import (
+    BoundStop,
+    ImprovingSolutions,
+    exact_highs,
+    primal_values,
+    solve_appsi,
+)
 from mdcopt.models.routes import cap_enumeration
 from mdcopt.tolerances import proves
 
@@ -279,6 +286,28 @@ def test_a_bound_stop_ends_the_mip_at_its_threshold():
     res = opt.solve(model)
     assert res.termination_condition != TerminationCondition.optimal
     assert root <= res.best_objective_bound < optimum
+
+
+def test_solves_after_a_bound_stop_are_not_interrupted():
+    # HiGHS keeps its interrupt flag between runs: the LP and the MIP after a MIP that
+    # the bound stop ended must run to their optimum, not stop at their first poll.
+    model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
+    opt, budget = exact_highs(), TimeBudget(60.0)
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval
+    root = solve_appsi(opt, model, budget, mip=False).best_objective_bound
+    for var in model.x.values():
+        var.domain = pyo.Binary
+    stop = BoundStop(opt)
+    stop.at_least = root
+    res = solve_appsi(opt, model, budget, mip=True)
+    assert res.termination_condition != TerminationCondition.optimal
+    stop.at_least = math.inf
+    for relaxed in (True, False):
+        for var in model.x.values():
+            var.domain = pyo.UnitInterval if relaxed else pyo.Binary
+        res = solve_appsi(opt, model, budget, mip=not relaxed)
+        assert res.termination_condition == TerminationCondition.optimal
 
 
 def test_improving_solutions_are_recorded():
