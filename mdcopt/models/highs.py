@@ -177,12 +177,14 @@ class BoundStop:
         highs = getattr(opt, "_solver_model", None)
         self.active = getattr(highs, "cbMipInterrupt", None) is not None
         if self.active:
+            import highspy
+
+            self._mip_poll = highspy.cb.HighsCallbackType.kCallbackMipInterrupt
             interrupt_conditions(highs).append(self._reached)
 
     def _reached(self, event: Any) -> bool:
-        import highspy
-
-        return (event.callback_type == highspy.cb.HighsCallbackType.kCallbackMipInterrupt
+        # Only a MIP's poll carries a MIP dual bound; a simplex or IPM poll does not.
+        return (event.callback_type == self._mip_poll
                 and float(event.data_out.mip_dual_bound) >= self.at_least)
 
 
