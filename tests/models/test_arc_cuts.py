@@ -268,16 +268,20 @@ def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
     assert sum(added) > 0
 
 
+def _relax(model: pyo.ConcreteModel, relaxed: bool) -> None:
+    """The legs in [0, 1] (``relaxed``) or binary, as the loop's ``set_relaxed``."""
+    for var in model.x.values():
+        var.domain = pyo.UnitInterval if relaxed else pyo.Binary
+
+
 def test_a_bound_stop_ends_the_mip_at_its_threshold():
     # A MIP whose bound passes the threshold stops there, with that bound (below its
     # optimum); without a threshold it runs to the optimum.
     model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
     opt = exact_highs()
-    for var in model.x.values():
-        var.domain = pyo.UnitInterval
+    _relax(model, True)
     root = opt.solve(model).best_objective_bound
-    for var in model.x.values():
-        var.domain = pyo.Binary
+    _relax(model, False)
     stop = BoundStop(opt)
     assert stop.active
     optimum = opt.solve(model).best_objective_bound
@@ -293,19 +297,16 @@ def test_solves_after_a_bound_stop_are_not_interrupted():
     # the bound stop ended must run to their optimum, not stop at their first poll.
     model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
     opt, budget = exact_highs(), TimeBudget(60.0)
-    for var in model.x.values():
-        var.domain = pyo.UnitInterval
+    _relax(model, True)
     root = solve_appsi(opt, model, budget, mip=False).best_objective_bound
-    for var in model.x.values():
-        var.domain = pyo.Binary
+    _relax(model, False)
     stop = BoundStop(opt)
     stop.at_least = root
     res = solve_appsi(opt, model, budget, mip=True)
     assert res.termination_condition != TerminationCondition.optimal
     stop.at_least = math.inf
     for relaxed in (True, False):
-        for var in model.x.values():
-            var.domain = pyo.UnitInterval if relaxed else pyo.Binary
+        _relax(model, relaxed)
         res = solve_appsi(opt, model, budget, mip=not relaxed)
         assert res.termination_condition == TerminationCondition.optimal
 
@@ -314,11 +315,9 @@ def test_improving_solutions_are_recorded():
     # HiGHS reports the incumbents it finds; the loop separates them too.
     model, _ = build_arc_model(generate(2, ScenarioConfig(tasks=8, uavs=2)), "avg")
     opt = exact_highs()
-    for var in model.x.values():
-        var.domain = pyo.UnitInterval
+    _relax(model, True)
     opt.solve(model)
-    for var in model.x.values():
-        var.domain = pyo.Binary
+    _relax(model, False)
     variables = list(model.x.values())
     found = ImprovingSolutions(opt, variables)
     assert found.active
@@ -516,8 +515,7 @@ def test_time_flows_allow_no_loop():
     model, data = build_arc_model(instance, "avg")
     add_time_flows(model, data)
     opt = exact_highs()
-    for var in model.x.values():
-        var.domain = pyo.UnitInterval
+    _relax(model, True)
     loop = [1, 2, 3]
     for a, b in itertools.pairwise([*loop, loop[0]]):
         model.x[0, a, b].fix(1)
@@ -663,8 +661,7 @@ def test_lp_values_read_from_highs_match_the_loaded_solution():
     # primal_values reads highspy's solution at once; it must agree with Pyomo's loader.
     instance = tiny(2, n_max=7)
     model, _ = build_arc_model(instance, "avg")
-    for var in model.x.values():
-        var.domain = pyo.UnitInterval
+    _relax(model, True)
     opt = exact_highs()
     res = opt.solve(model)
     legs = list(model.x.values())
