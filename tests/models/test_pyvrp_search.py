@@ -9,7 +9,7 @@ from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.models.budget import TimeBudget
-from mdcopt.models.pyvrp_search import pyvrp_routes, solve_pyvrp
+from mdcopt.models.pyvrp_search import ITERATIONS_PER_S, pyvrp_routes, solve_pyvrp
 from mdcopt.models.routing import heuristic_start
 from mdcopt.plan import Plan
 from mdcopt.registry import solve
@@ -98,16 +98,22 @@ def test_pyvrp_refuses_what_it_cannot_honour(options):
         solve(instance, "pyvrp", options.pop("objective", "avg"), **options)
 
 
-def test_a_counted_search_stops_at_its_count_with_the_same_plan():
+def test_a_counted_search_stops_at_its_count_with_the_same_plan(monkeypatch):
     # 2 s of budget allow 1,200 iterations, which take about half a second at n = 20
     # (1,900-3,800 a second here): the count ends both runs, so they agree.
-    import time
+    import pyvrp
 
+    solve, iterations = pyvrp.solve, []
+
+    def counted_solve(*args, **kwargs):
+        result = solve(*args, **kwargs)
+        iterations.append(result.num_iterations)
+        return result
+
+    monkeypatch.setattr(pyvrp, "solve", counted_solve)
     instance = generate(4, ScenarioConfig(tasks=20))
     start = heuristic_start(instance)
-    plans = []
-    for _ in range(2):
-        t0 = time.perf_counter()
-        plans.append(pyvrp_routes(instance, TimeBudget(2.0), start, counted=True))
-        assert time.perf_counter() - t0 < 1.6  # the count, not the budget, stopped it
+    plans = [pyvrp_routes(instance, TimeBudget(2.0), start, counted=True) for _ in range(2)]
+    # The count, not the budget, stopped both: read from PyVRP, not from the clock.
+    assert iterations == [int(ITERATIONS_PER_S * 2.0)] * 2
     assert plans[0] is not None and plans[0] == plans[1]
