@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,6 +57,23 @@ class ClassData:
     def powered(self) -> bool:
         """Whether the battery can bind."""
         return math.isfinite(self.battery_j)
+
+    @cached_property
+    def reach_s(self) -> NDArray[np.float64]:
+        """Earliest completion of each task over the allowed legs (inf: unreachable), s.
+
+        A shortest path from the depot (Bellman-Ford, transmissions included): nothing
+        waits, so no route completes a task sooner. It is not always the direct leg:
+        legs shortened by the collection radii need not keep the triangle inequality.
+        """
+        reach = np.where(self.out_ok, self.out_s + self.tran_s, np.inf)
+        step = np.where(self.leg_ok, self.leg_s + self.tran_s[None, :], np.inf)
+        for _ in range(self.size):
+            closer = np.minimum(reach, (reach[:, None] + step).min(axis=0, initial=np.inf))
+            if np.array_equal(closer, reach):
+                break
+            reach = closer
+        return reach
 
     def local_of(self) -> dict[int, int]:
         """Instance task index -> local index."""

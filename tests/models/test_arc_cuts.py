@@ -19,6 +19,7 @@ from mdcopt.models.arcs import driver as driver_module
 from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
     EnergySeparator,
+    _late_tail,
     energy_cut,
     route_cuts,
     violated_class_sets,
@@ -507,6 +508,63 @@ def _on_time(cd, route):
         if t > cd.finish_cap_s[b - 1]:
             return False
     return True
+
+
+def _on_time_routes(rng, cd):
+    """A random plan of class nodes whose routes all meet their deadlines."""
+    routes, route = [], []
+    for b in (rng.permutation(cd.size) + 1).tolist():
+        if route and not _on_time(cd, [*route, b]):
+            routes.append(route)
+            route = []
+        route.append(b)
+    return [*routes, route]
+
+
+def _holds(cuts) -> bool:
+    return all(pyo.value(con.body) <= pyo.value(con.upper) + 1e-9 for con in cuts.values())
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_deadline_cuts_hold_for_routes_within_the_deadlines(seed):
+    # The tournament cuts of late routes (their prefixes and late tails) must keep
+    # every plan of routes that meet their deadlines: cuts of random routes, a random
+    # plan on time.
+    rng, model, data = _random_shared_model(seed)
+    cd = data.datas[0]
+    for _ in range(5):
+        route_cuts(model, data, 0, (rng.permutation(cd.size) + 1).tolist())
+    _fly(model, data, 0, _on_time_routes(rng, cd))
+    assert _holds(model.deadline_15d_cuts)
+
+
+def _late_route_with_a_late_tail():
+    """A shared-depot model and a route of it whose late prefix has a late tail."""
+    for seed in range(8):
+        model, data = build_arc_model(shared_depot(seed), "avg")
+        cd = data.datas[0]
+        for route in itertools.permutations(range(1, cd.size + 1)):
+            late = next((q for q in range(len(route)) if not _on_time(cd, route[:q + 1])), None)
+            if late is not None and _late_tail(cd, list(route[:late + 1])) is not None:
+                return model, data, list(route[:late + 1])
+    raise AssertionError("no late tail in the shared-depot instances")
+
+
+def test_the_late_tail_cut_holds_whatever_comes_before():
+    # The prefix's cut forbids the late prefix out of the depot; the tail's also
+    # forbids its late tail flown first or after any other task.
+    model, data, prefix = _late_route_with_a_late_tail()
+    cd = data.datas[0]
+    tail = _late_tail(cd, prefix)
+    assert route_cuts(model, data, 0, prefix) >= 2
+    prefix_cut, tail_cut = (model.deadline_15d_cuts[i] for i in (1, 2))
+    others = [b for b in range(1, cd.size + 1) if b not in prefix]
+    for route in [tail] + [[b, *tail] for b in others]:
+        assert not _on_time(cd, route)
+        _fly(model, data, 0, [route])
+        assert pyo.value(prefix_cut.body) <= pyo.value(prefix_cut.upper)
+        assert pyo.value(tail_cut.body) > pyo.value(tail_cut.upper)
 
 
 def test_time_flows_allow_no_loop():

@@ -6,7 +6,8 @@ each is valid).
   solutions (:func:`violated_sets`, :func:`violated_class_sets`: the solution's
   islands apart from the depot where it has some, else by max-flow), and a DFJ cut for
   each loop of an integer solution (:func:`subtour_cut`);
-* ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline;
+* ``deadline_15d_cuts``: tournament cuts on a route prefix that misses a deadline and
+  on its shortest tail that is late wherever it starts;
 * ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`), one
   case of :func:`resource_cut` (the makespan's route-time cuts are the other:
   :mod:`mdcopt.models.arcs.makespan_cuts`), for each route of an integer solution that
@@ -77,12 +78,33 @@ def _route_arcs(nodes: list[int]) -> list[tuple[int, int]]:
     return list(zip([DEPOT, *nodes[:-1]], nodes, strict=True))
 
 
+def _forward_legs(model: pyo.ConcreteModel, c: int, path: list[int]) -> list[tuple[int, int, int]]:
+    """The legs of class c that go forward between the tasks of ``path``."""
+    return [(c, u, v) for i, u in enumerate(path) for v in path[i + 1:] if (c, u, v) in model.A]
+
+
+def _late_tail(data: ClassData, path: list[int]) -> list[int] | None:
+    """The shortest tail of a late prefix (``path``, which misses its last task's
+    deadline) that is late from wherever a route reaches its first task, leaving out
+    the prefix itself; None if there is none."""
+    cap = data.finish_cap_s[path[-1] - 1]
+    after = 0.0
+    for k in range(len(path) - 2, 0, -1):
+        after += leg_s(data, path[k], path[k + 1])
+        if data.reach_s[path[k] - 1] + after > cap:
+            return path[k:]
+    return None
+
+
 def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
     """Add the cuts a route of class c breaks; returns how many were added.
 
     * deadline (15d): the route's prefix P up to the first missed deadline is
       infeasible; the tournament cut allows at most |P| - 1 of P's first leg and the
       legs that go forward between its tasks (together they can only form P itself);
+      and for P's shortest tail T that is late even from the earliest a route can
+      complete its first task (:attr:`ClassData.reach_s`), if it is not P, at most
+      |T| - 2 of the legs forward between T's tasks, whatever comes before;
     * battery (15c): if the route needs more than the battery, the energy cut
       (:func:`energy_cut`) of its task set.
     """
@@ -93,12 +115,16 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
         t += leg_s(cd, a, b)
         if t > cd.finish_cap_s[b - 1]:
             path = nodes[:q + 1]
-            # Forward legs among the tasks, and the first leg only out of the depot (a
-            # class of several UAVs may leave the depot towards several of them).
-            legs = [(c, DEPOT, path[0])] + [(c, u, v) for i, u in enumerate(path)
-                                            for v in path[i + 1:] if (c, u, v) in model.A]
+            # The first leg only out of the depot: a class of several UAVs may leave
+            # the depot towards several of P's tasks.
+            legs = [(c, DEPOT, path[0]), *_forward_legs(model, c, path)]
             model.deadline_15d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
             added += 1
+            tail = _late_tail(cd, path)
+            if tail is not None:
+                model.deadline_15d_cuts.add(
+                    sum(model.x[arc] for arc in _forward_legs(model, c, tail)) <= len(tail) - 2)
+                added += 1
             break
     if cd.powered and route_energy_j(cd, [b - 1 for b in nodes]) > cd.battery_cap_j:
         energy_cut(model, data, c, set(nodes))
