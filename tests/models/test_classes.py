@@ -1,3 +1,5 @@
+"""The UAV classes' derived data: the earliest completion of each task (reach_s)."""
+
 import itertools
 import math
 
