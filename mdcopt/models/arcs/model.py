@@ -20,7 +20,9 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   as often as it enters any task of the set (a task c serves is reached from c's
   depot; this is what makes the LP strong with several depots);
 * ``deadline_15d_cuts``: a route prefix P that misses a deadline is forbidden (a
-  tournament cut: at most |P| - 1 of its first leg and its forward legs);
+  tournament cut: at most |P| - 1 of its first leg and its forward legs), and so is
+  its shortest tail T that is late even from the earliest its first task can be done
+  (at most |T| - 2 of its forward legs, wherever it starts);
 * ``energy_15c_cuts``: for a task set S, the legs touching S, with the least energy
   spent before each task S is entered from and after each task it is left to, use at
   most one battery per entry (:func:`energy_cut`); added for the task set of each
