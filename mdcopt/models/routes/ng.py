@@ -89,8 +89,9 @@ class NgRelaxation:
             flat = np.flatnonzero(rc <= threshold)
             if flat.size > limit:
                 flat = flat[np.argpartition(rc.ravel()[flat], limit)[:limit]]
-            cands.extend((float(rc.ravel()[f]), depth, *divmod(int(f), rc.shape[1]))
-                         for f in flat)
+            for f in flat:
+                row, col = divmod(int(f), rc.shape[1])
+                cands.append((float(rc.ravel()[f]), depth, row, col))
         cands.sort()
         out: list[tuple[float, Route]] = []
         seen: set[tuple[int, ...]] = set()
