@@ -18,6 +18,7 @@ from mdcopt.models.routes.cap_enumeration import (
     route_cap_enumeration,
     settle_cap,
 )
+from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, solve_master
 from mdcopt.models.routing import heuristic_start
 
 from .brute_force import brute_force
@@ -123,3 +124,20 @@ def test_it_runs_for_the_makespan_with_a_plan_only():
     assert not route_cap_enumeration(ctx) and ctx.bound_s == float("-inf")
     empty = SolveContext.create(_instance("shared", 0), "makespan", 30.0)
     assert not route_cap_enumeration(empty)
+
+
+def test_its_master_runs_without_the_presolve_that_overruns_limits(monkeypatch):
+    # HiGHS's probing and enumeration presolve ignore the time limit on big masters
+    # (ENUMERATED_MASTER_RULES_OFF): the cap's master must switch them off, and still prove.
+    masks = []
+
+    def spy(*args, presolve_rules_off=0, **kwargs):
+        masks.append(presolve_rules_off)
+        return solve_master(*args, presolve_rules_off=presolve_rules_off, **kwargs)
+
+    monkeypatch.setattr(cap_enumeration, "solve_master", spy)
+    kind, seed = _cases()[0]
+    optimum, _ = _makespan_truth(kind, seed)
+    ctx = _start(kind, seed)
+    assert _settle(ctx, optimum * (1 + 1e-9)) == "proven"
+    assert masks and set(masks) == {ENUMERATED_MASTER_RULES_OFF}

@@ -41,7 +41,7 @@ from mdcopt.models.routes.cap_cover import CapCover, cover_of
 from mdcopt.models.routes.cap_walks import CapWalks
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route
-from mdcopt.models.routes.master import Slot, solve_master
+from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns
 
@@ -250,7 +250,8 @@ def _master(ctx: SolveContext, cover: CapCover, columns: list[tuple[int, Route]]
     n, m = ctx.instance.n, ctx.instance.m
     slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(cover.classes)]
     share = budget.share(MASTER_TIME_SHARE * budget.left_s())
-    solution = solve_master(n, m, slots, columns, "makespan", None, None, ctx.solver, share)
+    solution = solve_master(n, m, slots, columns, "makespan", None, None, ctx.solver, share,
+                            presolve_rules_off=ENUMERATED_MASTER_RULES_OFF)
     if solution.status.infeasible:
         ctx.raise_bound(cap_s, "cap enumeration")
         return "above"

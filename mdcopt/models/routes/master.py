@@ -42,6 +42,16 @@ from mdcopt.models.mip import MipStatus, run_mip
 from mdcopt.models.routes.labeling import Route
 from mdcopt.result import Objective
 
+ENUMERATED_MASTER_RULES_OFF = (1 << 15) | (1 << 16)
+"""HiGHS's probing and enumeration presolve rules (rule numbers of HiGHS 1.16), off for
+the masters over enumerated routes: their presolve does not look at the time limit.
+With them, on 99,229 routes (the timed route master; centre, seed 2,
+``--deadline-slack 0.1-0.4``) the presolve (clique merging) ran 340 s past the solve's
+600 s limit; on 85,071 (a cap enumeration's makespan master; 3 UAVs, seed 0) it took
+102 s against a 60 s limit, and in the benchmark the solve ran 339 s past its 600 s.
+Without them the first stopped at its 120 s limit with a bound of 139.456 against the
+plan's 139.697, the second in 61 s (60 s) and 155 s (149 s; a plan of 183.058)."""
+
 
 @dataclass(frozen=True)
 class Slot:

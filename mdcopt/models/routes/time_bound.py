@@ -38,7 +38,7 @@ from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
-from mdcopt.models.routes.master import Slot, solve_master
+from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns, plan_of_walks
@@ -72,13 +72,6 @@ ENUMERATION_TIME_SHARE = 0.3
 MASTER_TIME_SHARE = 0.5
 """Share of the time left that the integer master over the enumerated routes may take
 (the arc model, with the barred legs, gets the rest)."""
-
-MASTER_PRESOLVE_RULES_OFF = (1 << 15) | (1 << 16)
-"""HiGHS's probing and enumeration presolve rules, off for that master (rule numbers of
-HiGHS 1.16): with them, on 99,229 enumerated routes (centre, seed 2,
-``--deadline-slack 0.1-0.4``), its presolve (clique merging) ran 340 s past the solve's
-600 s limit; without them it stopped at its 120 s limit with a bound of 139.456 against
-the plan's 139.697."""
 
 BAR_SLACK = 1e-7
 """A leg is barred only when its walks' least reduced cost exceeds the room by this
@@ -352,7 +345,7 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     n, m = ctx.instance.n, ctx.instance.m
     budget = ctx.budget.share(MASTER_TIME_SHARE * ctx.budget.left_s())
     solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, budget,
-                            presolve_rules_off=MASTER_PRESOLVE_RULES_OFF)
+                            presolve_rules_off=ENUMERATED_MASTER_RULES_OFF)
     # Every plan below below_s flies only enumerated routes: the master's bound holds
     # for them, and an optimal master found the best of them.
     if solution.status.bound is not None:
