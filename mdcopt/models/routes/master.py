@@ -44,7 +44,9 @@ from mdcopt.result import Objective
 
 ENUMERATED_MASTER_RULES_OFF = (1 << 15) | (1 << 16)
 """HiGHS's probing and enumeration presolve rules (rule numbers of HiGHS 1.16), off for
-the masters over enumerated routes: their presolve does not look at the time limit.
+the masters of the timed route bound and the cap enumeration: on their large masters
+this presolve does not look at the time limit. (The route model's master keeps them:
+at n = 20 its proofs took up to 1.4 times as long without them.)
 With them, on 99,229 routes (the timed route master; centre, seed 2,
 ``--deadline-slack 0.1-0.4``) the presolve (clique merging) ran 340 s past the solve's
 600 s limit; on 85,071 (a cap enumeration's makespan master; 3 UAVs, seed 0) it took
