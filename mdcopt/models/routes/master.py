@@ -50,7 +50,8 @@ at n = 20 its proofs took up to 1.4 times as long without them.)
 With them, on 99,229 routes (the timed route master; centre, seed 2,
 ``--deadline-slack 0.1-0.4``) the presolve (clique merging) ran 340 s past the solve's
 600 s limit; on 85,071 (a cap enumeration's makespan master; 3 UAVs, seed 0) it took
-102 s against a 60 s limit, and in the benchmark the solve ran 339 s past its 600 s.
+102 s against a 60 s limit, and in the benchmark the solve ran at least 339 s past its
+600 s (stopped by hand).
 Without them the first stopped at its 120 s limit with a bound of 139.456 against the
 plan's 139.697, the second in 61 s (60 s) and 155 s (149 s; a plan of 183.058)."""
 

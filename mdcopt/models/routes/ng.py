@@ -86,12 +86,14 @@ class NgRelaxation:
         cands: list[tuple[float, int, int, int]] = []
         for depth, layer in enumerate(layers):
             rc = layer + end[:, None] - mu
-            flat = np.flatnonzero(rc <= threshold)
+            values = rc.ravel()
+            flat = np.flatnonzero(values <= threshold)
             if flat.size > limit:
-                flat = flat[np.argpartition(rc.ravel()[flat], limit)[:limit]]
-            for f in flat:
-                row, col = divmod(int(f), rc.shape[1])
-                cands.append((float(rc.ravel()[f]), depth, row, col))
+                flat = flat[np.argpartition(values[flat], limit)[:limit]]
+            rows, cols = np.divmod(flat, rc.shape[1])
+            for value, row, col in zip(values[flat].tolist(), rows.tolist(), cols.tolist(),
+                                       strict=True):
+                cands.append((value, depth, row, col))
         cands.sort()
         out: list[tuple[float, Route]] = []
         seen: set[tuple[int, ...]] = set()
