@@ -50,7 +50,7 @@ METHODS: dict[str, Method] = {
                "mdcopt.heuristics.cd_mdc_ta:solve_cd_mdc_ta"),
         Method("ortools", "OR-Tools routing, guided local search (no bound)",
                "mdcopt.models.routing:solve_ortools", kind="incumbent"),
-        Method("pyvrp", "PyVRP, hybrid genetic search, the mean only (no bound)",
+        Method("pyvrp", "PyVRP, hybrid genetic search (no bound; makespan by descending caps)",
                "mdcopt.models.pyvrp_search:solve_pyvrp", kind="incumbent"),
         Method("exact", "exact: proven optimum, or best plan with a proven bound",
                "mdcopt.models.exact:solve_exact", kind="exact"),

@@ -171,6 +171,10 @@ def test_solve_pyvrp_json_and_its_refusals(capsys):
     assert main(["solve", golden, "--method", "pyvrp", "--json", "--time-limit", "0.5"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["method"] == "pyvrp" and doc["status"] == "feasible"
-    assert main(["solve", golden, "--method", "pyvrp", "--objective", "makespan"]) == 2
+    assert main(["solve", golden, "--method", "pyvrp", "--objective", "makespan", "--json",
+                 "--time-limit", "0.5"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["objective"] == "makespan" and doc["status"] == "feasible"
+    assert main(["solve", golden, "--method", "pyvrp", "--allow-drop"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--objective" in err[0] and "Traceback" not in err[0]
+    assert len(err) == 1 and "--allow-drop" in err[0] and "Traceback" not in err[0]

@@ -8,8 +8,9 @@ bound any of them reached (``paper/exact.md`` has the method):
    straight there, a battery too small for every covering UAV's round trip);
 2. a single UAV without deadlines or link limits: the TSP cutting-plane loop
    (:mod:`mdcopt.models.tsp`);
-3. otherwise OR-Tools' plan for a small share of the time, and PyVRP's for the mean
-   where the limit leaves time for it; for ``makespan``, cap covers
+3. otherwise OR-Tools' plan for a small share of the time, and PyVRP's (for the mean
+   where the limit leaves time for it; for the makespan by descending caps, in half of
+   the share); then for ``makespan``, cap covers
    (:mod:`mdcopt.models.routes.cap_cover`: the route LP at caps below that plan,
    proven by a dual certificate); for ``avg`` where the deadlines bind, the timed
    route bound (:mod:`mdcopt.models.routes.time_bound`: the route LP with the
@@ -190,27 +191,42 @@ def _large_classes(instance: Instance) -> bool:
                  > SUBSET_DP_MAX_TASKS).any())
 
 
+MAKESPAN_CAPS_SHARE = 0.5
+"""Share of the makespan's plan time (:func:`mdcopt.models.routing.incumbent_budget_s`)
+that PyVRP's descending caps get after OR-Tools (:func:`_incumbent`). Measured (n = 50,
+seed 0, the nine cells, 60 s, ``benchmarks/incumbents.py --objective makespan``): see
+``paper/exact.md``, section 5."""
+
+
 def _incumbent(ctx: SolveContext) -> None:
     """Plans for a small share of the time: OR-Tools' from SC-MDC-TA-strict's plan and
     from its own first solution (:func:`mdcopt.models.routing.ortools_searches`); then,
-    for the mean without drops and where the limit leaves time for it, PyVRP's from
-    SC-MDC-TA-strict's plan (:func:`mdcopt.models.pyvrp_search.pyvrp_budget_s`). Neither
+    without drops, PyVRP's: for the mean where the limit leaves time for it, from
+    SC-MDC-TA-strict's plan (:func:`mdcopt.models.pyvrp_search.pyvrp_budget_s`); for
+    the makespan by descending caps from the best plan, in
+    :data:`MAKESPAN_CAPS_SHARE` of the share (:func:`pyvrp_makespan_routes`). Neither
     code's plan is the better one everywhere (``paper/exact.md``, section 5). Each
     search with no task droppable also stops at a count of solutions or iterations for
     its share, so that where the count comes first the plans are the same on every run
     (the droppable search stays timed: :func:`mdcopt.models.routing.ortools_searches`)."""
+    from mdcopt.models.pyvrp_search import pyvrp_budget_s, pyvrp_makespan_routes, pyvrp_routes
     from mdcopt.models.routing import heuristic_start, incumbent_budget_s, ortools_searches
 
     n, limit_s = ctx.instance.n, ctx.budget.limit_s
-    share = ctx.budget.share(incumbent_budget_s(n, limit_s, ctx.objective))
+    share_s = incumbent_budget_s(n, limit_s, ctx.objective)
+    caps = ctx.objective == "makespan" and not ctx.allow_drop
+    ortools_s = share_s * (1.0 - MAKESPAN_CAPS_SHARE) if caps else share_s
     start = heuristic_start(ctx.instance)
     ctx.offer(start, "SC-MDC-TA-strict")
-    for name, routes in ortools_searches(ctx.instance, ctx.objective, share, start,
+    for name, routes in ortools_searches(ctx.instance, ctx.objective,
+                                         ctx.budget.share(ortools_s), start,
                                          ctx.allow_drop, counted=True):
         ctx.offer(routes, f"OR-Tools from {name}")
+    if caps:
+        ctx.offer(pyvrp_makespan_routes(ctx.instance, ctx.budget.share(share_s - ortools_s),
+                                        ctx.routes, counted=True),
+                  "PyVRP by descending caps")
     if ctx.objective == "avg" and not ctx.allow_drop:
-        from mdcopt.models.pyvrp_search import pyvrp_budget_s, pyvrp_routes
-
         pyvrp_s = pyvrp_budget_s(n, limit_s)
         if pyvrp_s > 0.0:
             ctx.offer(pyvrp_routes(ctx.instance, ctx.budget.share(pyvrp_s), start,

@@ -1,8 +1,11 @@
-"""PyVRP: plans for the mean (eq. 15), as the exact solver's incumbent and as a method.
+"""PyVRP: plans for the mean (eq. 15) and the makespan, as the exact solver's incumbent
+and as a method.
 
 This is the only module of mdcopt that imports pyvrp. PyVRP's hybrid genetic search
-minimises a sum of route costs, so it serves the objective ``avg`` (the sum of the
-UAVs' completion times over m) and no other. The instance maps onto its model:
+minimises a sum of route costs, which is the objective ``avg`` (the sum of the UAVs'
+completion times over m); the makespan it serves by descending caps
+(:func:`pyvrp_makespan_routes`: the sum again, with every route ending by a cap below
+the best plan's makespan). The instance maps onto its model:
 
 * one depot per UAV class (:func:`mdcopt.models.classes.uav_classes`), at the class's
   take-off point, and one vehicle type per class with ``|c|`` vehicles starting and
@@ -18,7 +21,8 @@ UAVs' completion times over m) and no other. The instance maps onto its model:
   battery limit is just below it). PyVRP's own missing value (2^44) overflows its
   penalties: its search then never ends;
 * the cost of a route is its duration (``unit_duration_cost = 1``, distance free),
-  which is its completion time: no task has an earliest time, so no UAV waits.
+  which is its completion time: no task has an earliest time, so no UAV waits;
+* a makespan cap is each vehicle type's latest return (``tw_late``).
 
 Every float becomes an integer in :func:`mdcopt.models.scaling.scaled` alone (costs
 rounded up, limits down), so PyVRP's feasible plans are feasible in the real numbers
@@ -28,6 +32,7 @@ too. The plan is re-scored by the evaluator; PyVRP's own cost is never reported.
 from __future__ import annotations
 
 import dataclasses
+import math
 import warnings
 
 import numpy as np
@@ -54,8 +59,9 @@ class PyvrpData:
     classes: list[list[int]]
 
 
-def pyvrp_data(instance: Instance) -> PyvrpData:
-    """The instance as a PyVRP problem (see the module)."""
+def pyvrp_data(instance: Instance, cap_s: float | None = None) -> PyvrpData:
+    """The instance as a PyVRP problem (see the module), with every route ending by
+    ``cap_s`` if given."""
     model = pyvrp.Model()
     classes = uav_classes(instance)
     datas = [class_data(instance, c) for c in classes]
@@ -65,6 +71,9 @@ def pyvrp_data(instance: Instance) -> PyvrpData:
     depots = [model.add_depot(home) for home in homes]
     places = [model.add_location(x, y) for x, y in instance.task_xy.tolist()]
     latest = scaled(instance.deadline_s - instance.transmission_s, TIME_SCALE, up=False)
+    # Without a cap, PyVRP's own default latest return (the largest int64).
+    latest_return = (int(np.iinfo(np.int64).max) if cap_s is None
+                     else int(scaled(cap_s, TIME_SCALE, up=False)))
     service = scaled(instance.transmission_s, TIME_SCALE, up=True)
     for j, place in enumerate(places):
         model.add_client(place, service_duration=int(service[j]), tw_late=int(max(latest[j], 0)))
@@ -73,7 +82,8 @@ def pyvrp_data(instance: Instance) -> PyvrpData:
         battery = int(scaled(data.battery_j, ENERGY_SCALE, up=False))  # no limit: 2^52
         model.add_vehicle_type(len(uavs), start_depot=depot, end_depot=depot,
                                max_distance=min(battery, ceiling - 1), unit_distance_cost=0,
-                               unit_duration_cost=1, profile=profile)
+                               unit_duration_cost=1, profile=profile,
+                               tw_late=latest_return)
         _add_legs(model, profile, data, home, places)
     return PyvrpData(model.data(missing_value=ceiling), classes)
 
@@ -157,10 +167,15 @@ def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]
     With ``counted``, the search also stops after :data:`ITERATIONS_PER_S` iterations
     per second of the budget: where that comes first, the plan is the same on every
     run. The objective is ``avg`` (see the module)."""
-    n, m = instance.n, instance.m
-    if n == 0:
-        return [[] for _ in range(m)]
-    problem = pyvrp_data(instance)
+    if instance.n == 0:
+        return [[] for _ in range(instance.m)]
+    return _search(pyvrp_data(instance), instance, budget, initial, seed, counted)
+
+
+def _search(problem: PyvrpData, instance: Instance, budget: TimeBudget,
+            initial: list[list[int]] | None, seed: int, counted: bool
+            ) -> list[list[int]] | None:
+    """PyVRP's best feasible plan of ``problem`` (as :func:`pyvrp_routes`), or None."""
     start = None if initial is None else _solution(problem, instance, initial)
     with warnings.catch_warnings():
         # Its penalties at their cap only say that no feasible plan was found yet: the
@@ -174,11 +189,72 @@ def pyvrp_routes(instance: Instance, budget: TimeBudget, initial: list[list[int]
                              initial_solution=start)
     if not result.is_feasible():
         return None
-    routes: list[list[int]] = [[] for _ in range(m)]
+    routes: list[list[int]] = [[] for _ in range(instance.m)]
     free = [list(c) for c in problem.classes]  # the UAVs of each vehicle type not yet flown
     for route in result.best.routes():
         routes[free[route.vehicle_type()].pop(0)] = [a.idx for a in route if a.is_client()]
     return routes
+
+
+CAP_STEP_RTOL = 4e-3
+"""The first cap of :func:`pyvrp_makespan_routes` lies this share of the best makespan
+below it; after a probe that finds a plan under its cap, the step is doubled, after one
+that finds none, halved..."""
+
+CAP_STEP_MIN_RTOL = 2.5e-4
+"""... and the search ends once it is less than this share of the best makespan (the
+fifth halving of the first step, with no plan between)."""
+
+CAP_PROBES = 8
+"""Probes the budget of :func:`pyvrp_makespan_routes` is split into (each gets an equal
+part of what is left)."""
+
+
+def pyvrp_makespan_routes(instance: Instance, budget: TimeBudget,
+                          initial: list[list[int]] | None = None, seed: int = 0,
+                          counted: bool = False) -> list[list[int]] | None:
+    """Routes of the best plan for the makespan PyVRP finds within ``budget``, by
+    descending caps; ``None`` if it finds none.
+
+    Each probe is a search for the mean (:func:`pyvrp_routes`) with every route ending
+    by a cap, warm-started from the best plan so far (``initial``, else the mean's
+    plan with no cap): the first cap is :data:`CAP_STEP_RTOL` of the best makespan
+    below it; a probe's plan, scored by the evaluator, is the new best, and the next
+    cap lies twice the step below its makespan (from a poor start the caps come down
+    fast); a probe that finds none halves the step, down to :data:`CAP_STEP_MIN_RTOL`.
+    ``counted`` counts each probe's iterations (:func:`pyvrp_routes`)."""
+    if instance.n == 0:
+        return [[] for _ in range(instance.m)]
+    best, best_s = initial, _makespan_s(instance, initial)
+    if not math.isfinite(best_s):  # no start, or one that is not a plan
+        best = _search(pyvrp_data(instance), instance, budget.share(budget.left_s() / CAP_PROBES),
+                       initial, seed, counted)
+        best_s = _makespan_s(instance, best)
+        if not math.isfinite(best_s):
+            return None
+    step_s = CAP_STEP_RTOL * best_s
+    for probes_left in range(CAP_PROBES, 0, -1):
+        if budget.expired or step_s < CAP_STEP_MIN_RTOL * best_s:
+            break
+        probe = budget.share(budget.left_s() / probes_left)
+        routes = _search(pyvrp_data(instance, best_s - step_s), instance, probe, best, seed,
+                         counted)
+        value_s = _makespan_s(instance, routes)
+        if value_s < best_s:
+            best, best_s, step_s = routes, value_s, 2 * step_s
+        else:
+            step_s /= 2
+    return best
+
+
+def _makespan_s(instance: Instance, routes: list[list[int]] | None) -> float:
+    """The evaluator's makespan of a plan that serves every task (inf otherwise)."""
+    if routes is None:
+        return math.inf
+    scored = evaluate(instance, Plan.from_indices(instance, routes), objective="makespan")
+    if not scored.feasible or scored.unserved or scored.objective_s is None:
+        return math.inf
+    return scored.objective_s
 
 
 def _solution(problem: PyvrpData, instance: Instance, plan: list[list[int]]
@@ -194,25 +270,23 @@ def _solution(problem: PyvrpData, instance: Instance, plan: list[list[int]]
 def solve_pyvrp(instance: Instance, objective: Objective = "avg", time_limit_s: float = 5.0,
                 allow_drop: bool = False, seed: int = 0) -> Result:
     """PyVRP's hybrid genetic search alone for ``time_limit_s``, from SC-MDC-TA-strict's
-    plan where it serves every task; its plan scored by the evaluator. Its plans carry
+    plan where it serves every task (for ``makespan`` by descending caps,
+    :func:`pyvrp_makespan_routes`); its plan scored by the evaluator. Its plans carry
     no bound: the status is at best ``feasible``.
 
     Raises
     ------
     OptionError
-        For the objective ``makespan`` or ``allow_drop``: PyVRP minimises a sum of
-        route costs and serves every task here.
+        For ``allow_drop``: PyVRP serves every task here.
     """
-    if objective != "avg":
-        raise OptionError("PyVRP minimises a sum of route costs: use 'avg' (or the "
-                          "method 'ortools' for 'makespan')", "objective")
     if allow_drop:
         raise OptionError("the PyVRP method serves every task; use 'ortools' or 'exact' "
                           "to drop tasks", "allow_drop")
     from mdcopt.models.routing import heuristic_start
 
     budget = TimeBudget(time_limit_s)
-    routes = pyvrp_routes(instance, budget, heuristic_start(instance), seed)
+    search = pyvrp_makespan_routes if objective == "makespan" else pyvrp_routes
+    routes = search(instance, budget, heuristic_start(instance), seed)
     runtime = budget.elapsed_s()
     if routes is None:
         return no_plan_result(instance, objective=objective, method="pyvrp",

@@ -40,16 +40,19 @@ from mdcopt.tolerances import within
 
 
 def incumbent_budget_s(n: int, time_limit_s: float, objective: Objective = "avg") -> float:
-    """OR-Tools' share of an exact solve, for ``avg``: 0.5 s + 4 ms x n^2 (0.7 s for 7
-    tasks, 2.1 s for 20, 10 s for 50), at most a tenth of the limit and 10 s. Its plan
+    """The plans' share of an exact solve: for ``avg`` OR-Tools', 0.5 s + 4 ms x n^2
+    (0.7 s for 7 tasks, 2.1 s for 20, 10 s for 50), at most a tenth of the limit and
+    10 s. Its plan
     is the upper bound the exact models prove against; on the n = 50 centre scenario,
     with Python callbacks, 3 s gave 132.89 and 10 s 130.78, the optimum; with the C++
     tables (:func:`_register`) 2 s give 132.00 and 6 s the optimum.
 
-    For ``makespan`` six times that, at most a tenth of the limit and 60 s: the span
-    cost's search improves for longer, and its plan is also the cap of the route-time
-    cuts (:mod:`mdcopt.models.arcs.makespan_cuts`). Measured (n = 50, seed 0, the
-    even halves of :func:`ortools_searches`, better plan of the two): 3 UAVs from the
+    For ``makespan`` six times that, at most a tenth of the limit and 60 s, of which
+    OR-Tools gets half and PyVRP's descending caps the other
+    (:data:`mdcopt.models.exact.MAKESPAN_CAPS_SHARE`): the span cost's search improves
+    for longer, and its plan is also the cap of the route-time cuts
+    (:mod:`mdcopt.models.arcs.makespan_cuts`). Measured before the caps (n = 50, seed 0,
+    the even halves of :func:`ortools_searches`, better plan of the two): 3 UAVs from the
     centre 189.59 in 10 s, 184.08 in 30 s, 183.71 in 60 s; edge take-off 169.63,
     168.68, 168.13. End to end (the nine n = 50 cells, seed 0, 600 s, before the cap
     covers), the mean's 10 s share against this one left the 2-UAV cell at 1.73 %

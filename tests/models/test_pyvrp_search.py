@@ -9,7 +9,14 @@ from mdcopt.errors import OptionError
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.models.budget import TimeBudget
-from mdcopt.models.pyvrp_search import ITERATIONS_PER_S, pyvrp_routes, solve_pyvrp
+from mdcopt.models.pyvrp_search import (
+    ITERATIONS_PER_S,
+    _search,
+    pyvrp_data,
+    pyvrp_makespan_routes,
+    pyvrp_routes,
+    solve_pyvrp,
+)
 from mdcopt.models.routing import heuristic_start
 from mdcopt.plan import Plan
 from mdcopt.registry import solve
@@ -91,11 +98,49 @@ def test_pyvrp_stops_at_an_interrupt():
     assert routes is not None  # the start, PyVRP's best at once
 
 
-@pytest.mark.parametrize("options", [{"objective": "makespan"}, {"allow_drop": True}])
-def test_pyvrp_refuses_what_it_cannot_honour(options):
-    instance = tiny(0)
+def test_pyvrp_refuses_to_drop_tasks():
     with pytest.raises(OptionError):
-        solve(instance, "pyvrp", options.pop("objective", "avg"), **options)
+        solve(tiny(0), "pyvrp", "avg", allow_drop=True)
+
+
+def test_a_makespan_cap_below_the_optimum_leaves_no_plan_and_one_at_it_does():
+    # The cap is each route's latest return, rounded down where the legs are rounded
+    # up: below the exhaustive optimum no plan fits, so PyVRP must report none; 20 ms
+    # above it leaves room for the rounding (1 ms per leg at most).
+    checked = 0
+    for seed in range(8):
+        instance = tiny(seed)
+        truth = brute_force(instance, "makespan")
+        if truth is None:
+            continue
+        checked += 1
+        below = _search(pyvrp_data(instance, truth[0] * (1 - 1e-6)), instance,
+                        TimeBudget(0.2), None, 0, False)
+        assert below is None
+        at = _search(pyvrp_data(instance, truth[0] + 0.02), instance, TimeBudget(0.3),
+                     None, 0, False)
+        assert at is not None
+        scored = evaluate(instance, Plan.from_indices(instance, at), objective="makespan")
+        assert scored.feasible and scored.objective_s <= truth[0] + 0.02
+    assert checked >= 5
+
+
+def test_pyvrp_by_descending_caps_improves_the_makespan_of_its_start():
+    instance = generate(3, ScenarioConfig(tasks=30, uavs=3))
+    start = heuristic_start(instance)
+    assert start is not None
+    before = evaluate(instance, Plan.from_indices(instance, start), objective="makespan")
+    result = solve(instance, "pyvrp", "makespan", time_limit_s=2.0)
+    assert result.status == "feasible" and result.violations == [] and not result.unserved
+    assert result.objective_s < before.objective_s - 1e-6
+
+
+def test_descending_caps_counted_give_the_same_plan():
+    instance = generate(4, ScenarioConfig(tasks=20))
+    start = heuristic_start(instance)
+    plans = [pyvrp_makespan_routes(instance, TimeBudget(2.0), start, counted=True)
+             for _ in range(2)]
+    assert plans[0] is not None and plans[0] == plans[1]
 
 
 def test_a_counted_search_stops_at_its_count_with_the_same_plan(monkeypatch):
@@ -117,3 +162,11 @@ def test_a_counted_search_stops_at_its_count_with_the_same_plan(monkeypatch):
     # The count, not the budget, stopped both: read from PyVRP, not from the clock.
     assert iterations == [int(ITERATIONS_PER_S * 2.0)] * 2
     assert plans[0] is not None and plans[0] == plans[1]
+
+
+def test_descending_caps_from_a_start_that_is_no_plan_still_find_one():
+    instance = generate(5, ScenarioConfig(tasks=15))
+    routes = pyvrp_makespan_routes(instance, TimeBudget(1.0), [[] for _ in instance.uavs])
+    assert routes is not None
+    scored = evaluate(instance, Plan.from_indices(instance, routes), objective="makespan")
+    assert scored.feasible and not scored.unserved
