@@ -59,9 +59,8 @@ class PyvrpData:
     classes: list[list[int]]
 
 
-def pyvrp_data(instance: Instance, cap_s: float | None = None) -> PyvrpData:
-    """The instance as a PyVRP problem (see the module), with every route ending by
-    ``cap_s`` if given."""
+def pyvrp_data(instance: Instance) -> PyvrpData:
+    """The instance as a PyVRP problem (see the module)."""
     model = pyvrp.Model()
     classes = uav_classes(instance)
     datas = [class_data(instance, c) for c in classes]
@@ -71,9 +70,6 @@ def pyvrp_data(instance: Instance, cap_s: float | None = None) -> PyvrpData:
     depots = [model.add_depot(home) for home in homes]
     places = [model.add_location(x, y) for x, y in instance.task_xy.tolist()]
     latest = scaled(instance.deadline_s - instance.transmission_s, TIME_SCALE, up=False)
-    # Without a cap, PyVRP's own default latest return (the largest int64).
-    latest_return = (int(np.iinfo(np.int64).max) if cap_s is None
-                     else int(scaled(cap_s, TIME_SCALE, up=False)))
     service = scaled(instance.transmission_s, TIME_SCALE, up=True)
     for j, place in enumerate(places):
         model.add_client(place, service_duration=int(service[j]), tw_late=int(max(latest[j], 0)))
@@ -82,10 +78,18 @@ def pyvrp_data(instance: Instance, cap_s: float | None = None) -> PyvrpData:
         battery = int(scaled(data.battery_j, ENERGY_SCALE, up=False))  # no limit: 2^52
         model.add_vehicle_type(len(uavs), start_depot=depot, end_depot=depot,
                                max_distance=min(battery, ceiling - 1), unit_distance_cost=0,
-                               unit_duration_cost=1, profile=profile,
-                               tw_late=latest_return)
+                               unit_duration_cost=1, profile=profile)
         _add_legs(model, profile, data, home, places)
     return PyvrpData(model.data(missing_value=ceiling), classes)
+
+
+def capped(problem: PyvrpData, cap_s: float) -> PyvrpData:
+    """``problem`` with every route ending by ``cap_s`` (each vehicle type's latest
+    return, rounded down as every limit is)."""
+    cap = int(scaled(cap_s, TIME_SCALE, up=False))
+    # The latest start defaults to the latest return (as Model.add_vehicle_type sets it).
+    types = [vt.replace(tw_late=cap, start_late=cap) for vt in problem.data.vehicle_types()]
+    return dataclasses.replace(problem, data=problem.data.replace(vehicle_types=types))
 
 
 def _ceiling(datas: list[ClassData]) -> int:
@@ -225,9 +229,10 @@ def pyvrp_makespan_routes(instance: Instance, budget: TimeBudget,
     ``counted`` counts each probe's iterations (:func:`pyvrp_routes`)."""
     if instance.n == 0:
         return [[] for _ in range(instance.m)]
+    problem = pyvrp_data(instance)
     best, best_s = initial, _makespan_s(instance, initial)
     if not math.isfinite(best_s):  # no start, or one that is not a plan
-        best = _search(pyvrp_data(instance), instance, budget.share(budget.left_s() / CAP_PROBES),
+        best = _search(problem, instance, budget.share(budget.left_s() / CAP_PROBES),
                        initial, seed, counted)
         best_s = _makespan_s(instance, best)
         if not math.isfinite(best_s):
@@ -237,7 +242,7 @@ def pyvrp_makespan_routes(instance: Instance, budget: TimeBudget,
         if budget.expired or step_s < CAP_STEP_MIN_RTOL * best_s:
             break
         probe = budget.share(budget.left_s() / probes_left)
-        routes = _search(pyvrp_data(instance, best_s - step_s), instance, probe, best, seed,
+        routes = _search(capped(problem, best_s - step_s), instance, probe, best, seed,
                          counted)
         value_s = _makespan_s(instance, routes)
         if value_s < best_s:

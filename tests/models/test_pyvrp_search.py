@@ -12,6 +12,7 @@ from mdcopt.models.budget import TimeBudget
 from mdcopt.models.pyvrp_search import (
     ITERATIONS_PER_S,
     _search,
+    capped,
     pyvrp_data,
     pyvrp_makespan_routes,
     pyvrp_routes,
@@ -114,10 +115,10 @@ def test_a_makespan_cap_below_the_optimum_leaves_no_plan_and_one_at_it_does():
         if truth is None:
             continue
         checked += 1
-        below = _search(pyvrp_data(instance, truth[0] * (1 - 1e-6)), instance,
+        below = _search(capped(pyvrp_data(instance), truth[0] * (1 - 1e-6)), instance,
                         TimeBudget(0.2), None, 0, False)
         assert below is None
-        at = _search(pyvrp_data(instance, truth[0] + 0.02), instance, TimeBudget(0.3),
+        at = _search(capped(pyvrp_data(instance), truth[0] + 0.02), instance, TimeBudget(0.3),
                      None, 0, False)
         assert at is not None
         scored = evaluate(instance, Plan.from_indices(instance, at), objective="makespan")
