@@ -1,12 +1,13 @@
-"""The timed route bound's gate: the median finish share of OR-Tools' plans per cell.
+"""The deadline gate (of the timed route bound and the arc model's time flows): the
+median finish share of OR-Tools' plans per cell.
 
 Usage: python benchmarks/deadline_gate.py [--seeds 0-29] [--deadline-slack 1-2]
            [--ortools-s 1.0]
 
 For each of the nine n = 50 cells of ``benchmarks/exact.py``, OR-Tools' best plan
 (``--ortools-s`` seconds from SC-MDC-TA-strict's plan and from its own first solution)
-and :func:`mdcopt.models.routes.time_bound.median_finish_share` of it; prints, per
-cell, how many scenarios the gate (:data:`~mdcopt.models.routes.time_bound.BINDING_SHARE`)
+and :func:`mdcopt.models.classes.median_finish_share` of it; prints, per
+cell, how many scenarios the gate (:data:`~mdcopt.models.classes.BINDING_SHARE`)
 lets through and the least and largest median share.
 """
 
@@ -19,9 +20,8 @@ from exact import ALL_CELLS, label_of, seeds_of
 
 from mdcopt.generator import generate
 from mdcopt.models.budget import TimeBudget
-from mdcopt.models.classes import class_data, uav_classes
+from mdcopt.models.classes import BINDING_SHARE, class_data, median_finish_share, uav_classes
 from mdcopt.models.context import SolveContext
-from mdcopt.models.routes.time_bound import BINDING_SHARE, median_finish_share
 from mdcopt.models.routing import heuristic_start, ortools_searches
 
 

@@ -156,3 +156,36 @@ def route_usable(data: ClassData, local: list[int]) -> bool:
         if t > data.finish_cap_s[b]:
             return False
     return not data.powered or route_energy_j(data, local) <= data.battery_cap_j
+
+
+BINDING_SHARE = 0.45
+"""The deadlines bind when half of the best plan's tasks finish later than this share
+of their deadline. The median share, with OR-Tools' plan of 1 s (n = 50, the nine
+cells): 0.16-0.44 with the paper's slack 1-2 (seeds 0-29; 4 of the 270 scenarios
+above 0.40), 0.47-0.69 with ``--deadline-slack 0.1-0.4`` (seeds 0-9)."""
+
+
+def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
+                   routes: list[list[int]], share: float = BINDING_SHARE) -> bool:
+    """Whether half of the plan's tasks finish later than ``share`` of their deadline
+    (:func:`median_finish_share`): where they do not, the deadlines are far from what
+    the plan needs, and the models that carry them in their relaxations (the timed
+    route bound, the arc model's time flows) lift little for their time."""
+    return median_finish_share(datas, classes, routes) > share
+
+
+def median_finish_share(datas: list[ClassData], classes: list[list[int]],
+                        routes: list[list[int]]) -> float:
+    """The median over the plan's tasks of finish time / latest finish (0 for a task
+    without a deadline, and for a plan without tasks)."""
+    shares = []
+    for uavs, data in zip(classes, datas, strict=True):
+        local = data.local_of()
+        for i in uavs:
+            t = 0.0
+            for k, j in enumerate(routes[i]):
+                b = local[j]
+                a = local[routes[i][k - 1]] if k else None
+                t += (data.out_s[b] if a is None else data.leg_s[a, b]) + data.tran_s[b]
+                shares.append(t / data.finish_cap_s[b])
+    return float(np.median(shares)) if shares else 0.0

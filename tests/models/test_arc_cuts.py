@@ -584,10 +584,29 @@ def test_time_flows_allow_no_loop():
 @pytest.mark.parametrize("objective", ["avg", "makespan"])
 @pytest.mark.parametrize("seed", range(8))
 def test_arc_model_with_time_flows_matches_exhaustive_search(seed, objective, monkeypatch):
-    # Flows kept whatever they lift (where there is a plan): the optimum must not move.
+    # Flows tried on every plan and kept whatever they lift: the optimum must not move.
+    monkeypatch.setattr(driver_module, "TIME_FLOW_BINDING_SHARE", -1.0)
     monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
     _check(shared_depot(seed), objective)
     _check(tiny(seed, n_max=6), objective)
+
+
+@pytest.mark.parametrize("gate", [True, False])
+def test_time_flows_are_tried_only_where_the_plan_finishes_near_its_deadlines(gate,
+                                                                            monkeypatch):
+    # Kept whenever tried (gap share 0), so the model holds them exactly where the trial
+    # ran. The optimum of shared depot 1 finishes its tasks at a median 0.63 of their
+    # deadlines, that of shared depot 2 at 0.22: the gate (0.45) lets only the first
+    # through; without it (a share of -1) both are tried.
+    monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
+    if not gate:
+        monkeypatch.setattr(driver_module, "TIME_FLOW_BINDING_SHARE", -1.0)
+    for seed, tried in ((1, True), (2, not gate)):
+        instance = shared_depot(seed)
+        ctx = SolveContext.create(instance, "avg", 30.0)
+        assert ctx.offer(brute_force(instance, "avg")[1], "the optimum")
+        solve_arcs(ctx)
+        assert ctx.stats["arc_time_flows"] is tried
 
 
 def _route_s(cd, route):

@@ -1,5 +1,7 @@
-"""The UAV classes' derived data: the earliest completion of each task (reach_s)."""
+"""The UAV classes' derived data: the earliest completion of each task (reach_s), and
+the gate that says where the deadlines bind."""
 
+import dataclasses
 import itertools
 import math
 
@@ -7,10 +9,13 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mdcopt.instance import Task, Uav
-from mdcopt.models.classes import ClassData, class_data
+from mdcopt.instance import Instance, Task, Uav
+from mdcopt.models.classes import ClassData, class_data, deadlines_bind, uav_classes
+from mdcopt.models.context import SolveContext
 
 from ..conftest import make_instance
+from .brute_force import brute_force
+from .test_arc_cuts import shared_depot
 
 
 def _path_s(cd: ClassData, path: tuple[int, ...]) -> float:
@@ -54,3 +59,34 @@ def test_reach_goes_round_a_direct_leg_the_radii_make_longer():
     cd = class_data(make_instance([uav], tasks, coverage_radius_m=2000.0), [0], shorten=True)
     assert cd.out_s[1] + cd.tran_s[1] == 20.0 + 1.0
     assert cd.reach_s[1] == _path_s(cd, (0, 1)) == 0.5 + 1.0 + 0.5 + 1.0
+
+
+def _with_deadlines(instance: Instance, deadlines: list[float | None]) -> Instance:
+    tasks = tuple(dataclasses.replace(t, deadline_s=d)
+                  for t, d in zip(instance.tasks, deadlines, strict=True))
+    return dataclasses.replace(instance, tasks=tasks)
+
+
+def test_deadlines_bind_only_near_the_plan_finish_times():
+    # The gate of the timed route bound and of the arc model's time flows: no deadlines
+    # never bind; deadlines at 1.2 times the optimum's finish times do.
+    instance = shared_depot(1)
+    _, plan = brute_force(instance, "avg")
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    assert ctx.offer(plan, "the optimum")
+    classes = uav_classes(instance)
+    finish = {t.id: v.finish_s for t, v in zip(instance.tasks,
+                                               ctx_schedule(instance, plan), strict=True)}
+    loose = _with_deadlines(instance, [None] * instance.n)
+    tight = _with_deadlines(instance, [1.2 * finish[t.id] for t in instance.tasks])
+    for case, expect in ((loose, False), (tight, True)):
+        datas = [class_data(case, c) for c in classes]
+        assert deadlines_bind(datas, classes, plan) is expect
+
+
+def ctx_schedule(instance: Instance, plan: list[list[int]]):
+    from mdcopt.evaluator import evaluate
+    from mdcopt.plan import Plan
+
+    schedule = evaluate(instance, Plan.from_indices(instance, plan)).schedule
+    return [schedule[t.id] for t in instance.tasks]

@@ -3,7 +3,6 @@ reduced costs, and its bound never passes the optimum."""
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import itertools
 
@@ -12,13 +11,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mdcopt.instance import Instance
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes import time_bound
 from mdcopt.models.routes.time_bound import (
     bar_legs,
-    deadlines_bind,
     enumerate_below,
     enumerate_better,
     route_time_bound,
@@ -102,35 +99,6 @@ def test_bound_is_close_to_the_optimum_where_deadlines_bite():
         bound, _ = _bound_from(kind, seed, plan)
         close += bound >= 0.95 * optimum
     assert len(cases) >= 10 and close >= 0.7 * len(cases)
-
-
-def _with_deadlines(instance: Instance, deadlines: list[float | None]) -> Instance:
-    tasks = tuple(dataclasses.replace(t, deadline_s=d)
-                  for t, d in zip(instance.tasks, deadlines, strict=True))
-    return dataclasses.replace(instance, tasks=tasks)
-
-
-def test_deadlines_bind_only_near_the_plan_finish_times():
-    instance = shared_depot(1)
-    _, plan = brute_force(instance, "avg")
-    ctx = SolveContext.create(instance, "avg", 30.0)
-    assert ctx.offer(plan, "the optimum")
-    classes = uav_classes(instance)
-    finish = {t.id: v.finish_s for t, v in zip(instance.tasks,
-                                               ctx_schedule(instance, plan), strict=True)}
-    loose = _with_deadlines(instance, [None] * instance.n)
-    tight = _with_deadlines(instance, [1.2 * finish[t.id] for t in instance.tasks])
-    for case, expect in ((loose, False), (tight, True)):
-        datas = [class_data(case, c) for c in classes]
-        assert deadlines_bind(datas, classes, plan) is expect
-
-
-def ctx_schedule(instance: Instance, plan: list[list[int]]):
-    from mdcopt.evaluator import evaluate
-    from mdcopt.plan import Plan
-
-    schedule = evaluate(instance, Plan.from_indices(instance, plan)).schedule
-    return [schedule[t.id] for t in instance.tasks]
 
 
 def test_bound_runs_for_the_mean_with_a_plan_only():

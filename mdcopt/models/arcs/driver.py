@@ -12,9 +12,10 @@ for the improving solutions HiGHS reported on the way
    never the trivial one once the root is solved (and an LP the time limit stops keeps
    its last round's bound). For ``avg``, its reduced costs fix the legs no plan as good
    as the best one flies (:meth:`ArcLoop._fix_by_reduced_costs`; more with each better
-   plan). Where the deadlines bind (the root LP with them as time flows closes a
-   quarter of its gap to the best plan), the flows stay in the model
-   and no integer solution is late (:func:`ArcLoop._try_time_flows`). For
+   plan). Where the deadlines bind (the best plan finishes half of its tasks late in
+   their windows, :func:`mdcopt.models.classes.deadlines_bind`, and the root LP with
+   them as time flows closes a quarter of its gap to the best plan), the flows stay in
+   the model and no integer solution is late (:func:`ArcLoop._try_time_flows`). For
    ``makespan``, cap probes then raise the root bound with the route-time cuts at caps
    below the best plan (:mod:`mdcopt.models.arcs.cap_probes`).
 2. **Branches** on the number of routes flown (``route_count``), for ``avg``; one
@@ -68,6 +69,7 @@ from mdcopt.models.arcs.model import (
     set_plan,
 )
 from mdcopt.models.budget import TimeBudget, TimeUp
+from mdcopt.models.classes import BINDING_SHARE, deadlines_bind
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import (
     BoundStop,
@@ -98,6 +100,12 @@ TIME_FLOW_TRIAL_SHARE = 0.2
 
 TIME_FLOW_TRIAL_MIN_S = 2.0
 """... and the time it may take even after a quicker root LP, s."""
+
+TIME_FLOW_BINDING_SHARE = BINDING_SHARE
+"""The trial runs only where the deadlines bind (:func:`deadlines_bind` at this share,
+on the best plan; always without a plan). Under the paper's deadlines it kept the
+flows on none of centre and edge seeds 0-9 (each lift under a quarter of the gap)
+and took 3-6 s of a 60 s solve on the edge cell (``paper/exact.md``, section 4)."""
 
 
 @dataclass
@@ -306,7 +314,7 @@ class ArcLoop:
             return
         self.raise_root(value, "arc root LP")
         self._fix_by_reduced_costs()
-        if any(cd.timed for cd in self.data.datas) and not self.ctx.gap_closed:
+        if self._deadlines_may_bind() and not self.ctx.gap_closed:
             self._try_time_flows(value, self.ctx.budget.elapsed_s() - started)
         self.probes = probe_caps(self)
 
@@ -382,6 +390,15 @@ class ArcLoop:
         """The most legs a branch's own LP fixed."""
         return max((int(b.fixed.sum()) for b in self.branches if b.fixed is not None),
                    default=0)
+
+    def _deadlines_may_bind(self) -> bool:
+        """Whether a deadline can bind, and the best plan (if any) finishes close
+        enough to the deadlines for the time flows to be worth their trial."""
+        datas, routes = self.data.datas, self.ctx.routes
+        if not any(cd.timed for cd in datas):
+            return False
+        return routes is None or deadlines_bind(datas, self.data.classes, routes,
+                                                TIME_FLOW_BINDING_SHARE)
 
     def _try_time_flows(self, without: float, root_s: float) -> None:
         """Keep the deadlines as time flows (:func:`add_time_flows`) where they lift the

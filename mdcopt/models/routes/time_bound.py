@@ -15,12 +15,12 @@ walks' least reduced costs is at most the mean of every plan at most U: a lower 
 on the optimum (Lasdon's bound, on a relaxation of the routes).
 
 It runs before the models, for the mean without drops, where the deadlines bind
-(:func:`deadlines_bind`); the plans it finds on the way (the integer cover over its
-elementary walks) go to the evaluator. Then, at the best bound's duals, the same
-inequality route by route: a backward run of the DP bars the legs that no route of a
-plan below U flies (:func:`bar_legs`, for the arc model), and the routes that may be in
-one are enumerated, pruned by the grid's completion bounds, for an integer master that
-proves the best plan optimal (:func:`enumerate_better`).
+(:func:`mdcopt.models.classes.deadlines_bind`); the plans it finds on the way (the
+integer cover over its elementary walks) go to the evaluator. Then, at the best bound's
+duals, the same inequality route by route: a backward run of the DP bars the legs that
+no route of a plan below U flies (:func:`bar_legs`, for the arc model), and the routes
+that may be in one are enumerated, pruned by the grid's completion bounds, for an
+integer master that proves the best plan optimal (:func:`enumerate_better`).
 """
 
 from __future__ import annotations
@@ -33,7 +33,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import ClassData, class_data, route_cost_s, uav_classes
+from mdcopt.models.classes import (
+    ClassData,
+    class_data,
+    deadlines_bind,
+    route_cost_s,
+    uav_classes,
+)
 from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
@@ -86,37 +92,6 @@ MAX_STOPS = 3
 
 PLAN_TIME_S = 10.0
 """Time of the integer cover over the walks at the end, at most, s."""
-
-BINDING_SHARE = 0.45
-"""The deadlines bind when half of the best plan's tasks finish later than this share
-of their deadline. The median share, with OR-Tools' plan of 1 s (n = 50, the nine
-cells): 0.16-0.44 with the paper's slack 1-2 (seeds 0-29; 4 of the 270 scenarios
-above 0.40), 0.47-0.69 with ``--deadline-slack 0.1-0.4`` (seeds 0-9)."""
-
-
-def deadlines_bind(datas: list[ClassData], classes: list[list[int]],
-                   routes: list[list[int]]) -> bool:
-    """Whether half of the plan's tasks finish later than :data:`BINDING_SHARE` of
-    their deadline (:func:`median_finish_share`)."""
-    return median_finish_share(datas, classes, routes) > BINDING_SHARE
-
-
-def median_finish_share(datas: list[ClassData], classes: list[list[int]],
-                        routes: list[list[int]]) -> float:
-    """The median over the plan's tasks of finish time / latest finish (0 for a task
-    without a deadline, and for a plan without tasks)."""
-    shares = []
-    for uavs, data in zip(classes, datas, strict=True):
-        local = data.local_of()
-        for i in uavs:
-            t = 0.0
-            for k, j in enumerate(routes[i]):
-                b = local[j]
-                a = local[routes[i][k - 1]] if k else None
-                t += (data.out_s[b] if a is None else data.leg_s[a, b]) + data.tran_s[b]
-                shares.append(t / data.finish_cap_s[b])
-    return float(np.median(shares)) if shares else 0.0
-
 
 def route_time_bound(ctx: SolveContext) -> float | None:
     """Raise the mean's bound by the timed route LP (see the module) within
