@@ -104,8 +104,9 @@ TIME_FLOW_TRIAL_MIN_S = 2.0
 TIME_FLOW_BINDING_SHARE = BINDING_SHARE
 """The trial runs only where the deadlines bind (:func:`deadlines_bind` at this share,
 on the best plan; always without a plan). Under the paper's deadlines it kept the
-flows on none of centre and edge seeds 0-9 (each lift under a quarter of the gap)
-and took 3-6 s of a 60 s solve on the edge cell (``paper/exact.md``, section 4)."""
+flows on none of 93 scenarios (n = 50, centre with 2-4 UAVs, edge; each lift under
+a quarter of the gap) and took 1.8-6.3 s of a 60 s solve on the edge cell
+(``paper/exact.md``, section 4; ``benchmarks/time_flow_trial.py``)."""
 
 
 @dataclass
