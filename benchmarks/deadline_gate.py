@@ -19,10 +19,24 @@ import dataclasses
 from exact import ALL_CELLS, label_of, seeds_of
 
 from mdcopt.generator import generate
+from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import BINDING_SHARE, class_data, median_finish_share, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routing import heuristic_start, ortools_searches
+from mdcopt.result import Objective
+
+
+def ortools_context(instance: Instance, objective: Objective, seconds: float,
+                    limit_s: float = 60.0) -> SolveContext:
+    """A solve context (limit ``limit_s``) holding the best of SC-MDC-TA-strict's plan
+    and OR-Tools' searches of ``seconds`` from it and from their own first solution."""
+    ctx = SolveContext.create(instance, objective, limit_s)
+    start = heuristic_start(instance)
+    ctx.offer(start, "SC-MDC-TA-strict")
+    for name, routes in ortools_searches(instance, objective, TimeBudget(seconds), start):
+        ctx.offer(routes, name)
+    return ctx
 
 
 def main() -> None:
@@ -38,12 +52,7 @@ def main() -> None:
         for seed in seeds_of(args.seeds):
             config = dataclasses.replace(cell.config(50), deadline_slack=args.deadline_slack)
             instance = generate(seed, config)
-            ctx = SolveContext.create(instance, "avg", 60.0)
-            start = heuristic_start(instance)
-            ctx.offer(start, "SC-MDC-TA-strict")
-            for name, routes in ortools_searches(instance, "avg", TimeBudget(args.ortools_s),
-                                                 start):
-                ctx.offer(routes, name)
+            ctx = ortools_context(instance, "avg", args.ortools_s)
             if ctx.routes is None:
                 continue
             classes = uav_classes(instance)

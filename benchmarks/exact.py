@@ -57,6 +57,14 @@ def label_of(cell: Cell) -> str:
     return f"{cell.hover} {cell.takeoff} {cell.distribution} m{cell.uavs}"
 
 
+def cells_of(text: str) -> list[Cell]:
+    """The cells ``--cells`` names: ``all`` (the nine), ``paper`` (those with m = 4) or
+    labels separated by commas."""
+    if text in ("all", "paper"):
+        return ALL_CELLS if text == "all" else PAPER_CELLS
+    return [c for c in ALL_CELLS if label_of(c) in text.split(",")]
+
+
 def seeds_of(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
@@ -70,8 +78,7 @@ def cell_config(cell: Cell, args: argparse.Namespace):
 
 
 def run_cells(args: argparse.Namespace) -> None:
-    chosen = (ALL_CELLS if args.cells == "all" else PAPER_CELLS if args.cells == "paper"
-              else [c for c in ALL_CELLS if label_of(c) in args.cells.split(",")])
+    chosen = cells_of(args.cells)
     seeds = seeds_of(args.seeds)
     print(f"{'cell':<32} {'proven':>8} {'median s':>9} {'max s':>8} {'worst gap':>10}",
           flush=True)

@@ -33,7 +33,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 
-from exact import ALL_CELLS, label_of, seeds_of
+from exact import cells_of, label_of, seeds_of
 
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import generate
@@ -102,8 +102,7 @@ def main() -> None:
     parser.add_argument("--deadline-slack", default=None)
     parser.add_argument("--tasks", type=int, default=50)
     args = parser.parse_args()
-    cells = ALL_CELLS if args.cells == "all" else [
-        c for c in ALL_CELLS if label_of(c) in args.cells.split(",")]
+    cells = cells_of(args.cells)
     splits = SPLITS[args.objective]
     print(f"{'scenario':<34}" + "".join(f"{name:>22}" for name in splits))
     above: dict[str, list[float]] = {name: [] for name in splits}

@@ -18,14 +18,12 @@ import argparse
 import dataclasses
 import time
 
-from exact import ALL_CELLS, label_of, seeds_of
+from deadline_gate import ortools_context
+from exact import cells_of, label_of, seeds_of
 
 from mdcopt.generator import generate
 from mdcopt.models.arcs import driver
-from mdcopt.models.budget import TimeBudget
-from mdcopt.models.classes import BINDING_SHARE, median_finish_share
-from mdcopt.models.context import SolveContext
-from mdcopt.models.routing import heuristic_start, ortools_searches
+from mdcopt.models.classes import deadlines_bind, median_finish_share
 
 _TRIAL = driver.ArcLoop._try_time_flows
 
@@ -35,11 +33,15 @@ def trial_row(loop: driver.ArcLoop, without: float, root_s: float) -> str:
     started = time.perf_counter()
     _TRIAL(loop, without, root_s)
     trial_s = time.perf_counter() - started
-    share = median_finish_share(loop.data.datas, loop.data.classes, loop.ctx.routes or [])
-    gate = share > BINDING_SHARE
-    return (f"root LP {without:.3f} in {root_s:.1f} s; trial {trial_s:.2f} s, "
-            f"root after {loop.root_bound:.3f}, kept {loop.time_flows}; plan "
-            f"{loop.ctx.value_s:.3f}; median finish share {share:.3f} (gate {gate})")
+    done = (f"root LP {without:.3f} in {root_s:.1f} s; trial {trial_s:.2f} s, "
+            f"root after {loop.root_bound:.3f}, kept {loop.time_flows}")
+    routes = loop.ctx.routes
+    if routes is None:
+        return f"{done}; no plan (the gate lets the trial run)"
+    datas, classes = loop.data.datas, loop.data.classes
+    return (f"{done}; plan {loop.ctx.value_s:.3f}; median finish share "
+            f"{median_finish_share(datas, classes, routes):.3f} "
+            f"(gate {deadlines_bind(datas, classes, routes)})")
 
 
 def main() -> None:
@@ -50,8 +52,7 @@ def main() -> None:
     parser.add_argument("--deadline-slack", default=None)
     parser.add_argument("--plan-s", type=float, default=6.0)
     args = parser.parse_args()
-    cells = (ALL_CELLS if args.cells == "all"
-             else [c for c in ALL_CELLS if label_of(c) in args.cells.split(",")])
+    cells = cells_of(args.cells)
     driver.TIME_FLOW_BINDING_SHARE = -1.0  # the gate off: every scenario gets the trial
     rows: list[str] = []
 
@@ -66,12 +67,7 @@ def main() -> None:
             if args.deadline_slack is not None:
                 config = dataclasses.replace(config, deadline_slack=args.deadline_slack)
             instance = generate(seed, config)
-            ctx = SolveContext.create(instance, args.objective, 600.0)
-            start = heuristic_start(instance)
-            ctx.offer(start, "SC-MDC-TA-strict")
-            for name, routes in ortools_searches(instance, args.objective,
-                                                 TimeBudget(args.plan_s), start):
-                ctx.offer(routes, name)
+            ctx = ortools_context(instance, args.objective, args.plan_s, limit_s=600.0)
             rows.clear()
             driver.ArcLoop(ctx).root()
             print(f"{label_of(cell)} s{seed}: {rows[0] if rows else 'no trial (root closed)'}",
