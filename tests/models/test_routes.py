@@ -17,7 +17,7 @@ def _class(seed: int, tasks: int, **kw):
 
 def _start_bound(ng, data, pi, mu, w):
     start = np.where(data.out_ok, w * (data.out_s + data.tran_s) - pi, np.inf)
-    return float((start + ng.completion_bounds(pi, mu, w)[:, 1]).min())
+    return float((start + ng.completion_bounds(pi, mu, w)[:, ng.alone]).min())
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -58,3 +58,25 @@ def test_ng_pruned_enumeration_finds_every_set_within_the_threshold():
     assert {r.mask for _, r in found} == expected
     assert all(route_usable(data, [int(np.flatnonzero(data.tasks == t)[0]) for t in r.tasks])
                for _, r in found)
+
+
+@pytest.mark.parametrize("size", [1, 3, 5])
+def test_ng_memories_are_every_set_of_neighbours_with_the_task_in(size):
+    # A memory index stands for a set of a task's neighbours other than itself: walk
+    # the moves and check each index against the memory rule on explicit sets.
+    data = _class(1, 9, deadline_slack="none", battery_j=None)
+    ng = NgRelaxation(data, size=size)
+    assert ng.to.shape == (data.size, data.size, 1 << (size - 1))
+
+    def held(b: int, mem: int) -> set[int]:
+        return {b} | {int(ng.hood[b, i]) for i in range(1, ng.g) if mem >> (i - 1) & 1}
+
+    rng = np.random.default_rng(size)
+    for _ in range(200):
+        a, mem = int(rng.integers(data.size)), int(rng.integers(ng.memories))
+        for b in np.flatnonzero(data.leg_ok[a]).tolist():
+            before, after = held(a, mem), int(ng.to[a, b, mem])
+            if b in before:
+                assert after == -1
+            else:
+                assert held(b, after) == {b} | (before & set(ng.hood[b].tolist()))

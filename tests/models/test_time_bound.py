@@ -3,6 +3,7 @@ reduced costs, and its bound never passes the optimum."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 
@@ -14,6 +15,8 @@ from hypothesis import strategies as st
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes import time_bound
+from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.ng import NgRelaxation
 from mdcopt.models.routes.time_bound import (
     bar_legs,
     enumerate_below,
@@ -52,11 +55,31 @@ def test_timed_walks_bound_every_route_within_the_horizon(kind, seed, ratio, gri
              for r in _routes_within(data, cap_s)]
     if truth:
         assert least.min() <= min(truth) + 1e-9
-    # Each walk it returns costs at least what the grid charged it (legs rounded down).
+    # Each walk it returns costs what the DP charged it: the legs' real times.
     for walk in walks.walks(least, 10, below=np.inf):
         real = weight * route_cost_s(data, walk) - duals[walk].sum() - mu
-        b = walk[-1]
-        assert real >= least[b].min() - 1e-9
+        assert np.isclose(least[walk[-1]], real, rtol=0, atol=1e-9).any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=st.sampled_from(["shared", "tiny"]), seed=st.integers(0, 9),
+       grid=st.sampled_from([1.0, 0.3, 0.05]), weight=st.floats(0.05, 2.0),
+       dual_seed=st.integers(0, 1000))
+def test_timed_walks_cost_exactly_what_the_routes_cost(kind, seed, grid, weight, dual_seed):
+    # With no limit to round (no deadline, a cap above every route) and a memory of
+    # every task, the grid's walks are the routes, at their real times: the DP's
+    # least reduced cost is that of the best route, not below it. (Legs charged at
+    # their grid times, rounded down, would fall below it.)
+    drawn = random_walks(kind, seed, 50.0, grid, 6, dual_seed, 60.0)
+    if drawn is None:
+        return
+    data, cap_s, duals, mu, _ = drawn
+    free = dataclasses.replace(data, finish_cap_s=np.full(data.size, np.inf))
+    walks = CapWalks(free, NgRelaxation(free, free.size), cap_s, grid * least_leg_s(free))
+    truth = [weight * route_cost_s(free, r) - duals[r].sum() - mu
+             for r in _routes_within(free, cap_s)]
+    assert truth
+    assert walks.least(duals, mu, weight=weight).min() == pytest.approx(min(truth), abs=1e-9)
 
 
 def _bound_from(kind: str, seed: int, start: list[list[int]]) -> tuple[float | None, float]:

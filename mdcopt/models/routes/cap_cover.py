@@ -30,7 +30,7 @@ from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import ClassData, class_data, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
-from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.ng import NgRelaxation, memory_count
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
 
 GRID_STAGES = ((1500, 5), (6000, 6))
@@ -159,7 +159,7 @@ def cover_of(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
     """The cover of one grid stage: ``steps`` steps over the best plan's makespan, fewer
     where the classes' DPs would hold more than :data:`MAX_GRID_CELLS` states together,
     and a step no longer than the shortest leg (None where that breaks the memory cap)."""
-    cells = sum(d.size * (1 << min(ng_size, d.size)) for d in datas)
+    cells = sum(d.size * memory_count(ng_size, d.size) for d in datas if d.size)
     fewest_s = ctx.value_s * cells / MAX_GRID_CELLS
     least_s = min((least_leg_s(d) for d in datas if d.size), default=np.inf)
     if not least_s >= fewest_s:

@@ -10,14 +10,15 @@ what the certificate of :mod:`mdcopt.models.routes.cap_cover` needs. Energy is l
 out, a further relaxation.
 
 With a weight w on the route's time (the mean's reduced cost ``w c_r - sum pi - mu``,
-:mod:`mdcopt.models.routes.time_bound`), a walk is also charged w times its grid time
-home: its arrival step plus the flight home rounded down, never more than the route's
-time, so the least reduced cost is still a lower bound over the routes within the cap.
+:mod:`mdcopt.models.routes.time_bound`), each leg is also charged w times its real
+time (the flight home too): the grid only decides which walks are within the limits,
+and a route's walk costs exactly what the route does. (Charging the rounded-down grid
+time would also bound, but loses up to a step per leg.)
 
 The DP runs forward over the grid. The state (step, task, ng memory) holds the least
 reduced cost of a walk that reaches the task at that step. A state no better than the
 same (task, memory) at an earlier step is not extended: the earlier one can make every
-move it can, at no more cost.
+move it can, at the same cost (a leg's cost does not depend on when it is flown).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from numpy.typing import NDArray
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import ClassData
 from mdcopt.models.routes.labeling import Labeling, PricingQuery, Route
-from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.ng import ALONE, NgRelaxation
 
 CHECK_EVERY_STEPS = 256
 """Grid steps between two looks at the budget."""
@@ -57,7 +58,7 @@ class CapWalks:
     data
         The class.
     ng
-        Its ng relaxation (only the memory moves ``ng.to`` are used).
+        Its ng relaxation (its memory moves ``ng.to`` and leg costs are used).
     cap_s
         The route-time cap T, s.
     step_s
@@ -68,7 +69,7 @@ class CapWalks:
         if not 0.0 < step_s <= least_leg_s(data):
             raise ValueError(f"grid step {step_s} s must be in (0, the shortest leg]")
         self.data, self.ng, self.step_s = data, ng, step_s
-        self.memories = 1 << ng.g
+        self.memories = ng.memories
         self.first = _steps_down(data.out_s + data.tran_s, step_s)
         self.legs = _steps_down(data.leg_s + data.tran_s[None, :], step_s)
         last_step = _steps_within(cap_s, step_s)
@@ -78,7 +79,6 @@ class CapWalks:
         self._flat = np.empty((self.last_step + 1) * data.size * self.memories)
         self.steps = self._flat.reshape(self.last_step + 1, data.size, self.memories)
         self._start = self._arc = np.zeros(0)  # the last run's first-leg and leg costs
-        self._home: NDArray[np.int64] | None = None  # the last timed run's end steps
 
     @property
     def starts(self) -> NDArray[np.bool_]:
@@ -89,15 +89,15 @@ class CapWalks:
               budget: TimeBudget | None = None, weight: float = 0.0) -> NDArray[np.float64]:
         """Run the DP at the duals (the class's tasks, local order) and the class row's
         dual ``mu``; returns, per (last task, memory), the least reduced cost
-        ``weight * grid time home - sum of duals visited - mu`` of a walk home within
-        the cap (inf: none)."""
+        ``weight * time home - sum of duals visited - mu`` of a walk home within the
+        cap, at the walk's real time (inf: none)."""
         d, k, g = self.data, self.data.size, self.memories
-        self._start = np.where(self.starts, -duals, np.inf)
-        self._arc = np.where(d.leg_ok, -duals[None, :], np.inf)
+        start, self._arc, home = self.ng.leg_costs(duals, weight)
+        self._start = np.where(self.starts, start, np.inf)
         flat = self._flat
         flat.fill(np.inf)
         for b in np.flatnonzero(np.isfinite(self._start)).tolist():
-            flat[(self.first[b] * k + b) * g + 1] = self._start[b]  # memory {b}: index 1
+            flat[(self.first[b] * k + b) * g + ALONE] = self._start[b]
         best = np.full((k, g), np.inf)
         heads = np.arange(k)[None, :]
         for t in range(self.last_step + 1):
@@ -114,30 +114,7 @@ class CapWalks:
             value = here[tails, mems][:, None] + self._arc[tails]
             cells = (arrive * k + heads) * g + memory
             np.minimum.at(flat, cells[ok], value[ok])
-        self._home = None
-        if weight == 0.0:
-            return best - mu
-        return self._timed(weight, budget) - mu
-
-    def _timed(self, weight: float, budget: TimeBudget | None) -> NDArray[np.float64]:
-        """Per (last task, memory), the least ``value + weight * (step + steps home) *
-        step_s`` over the grid, and (in ``_home``) the step it is reached at."""
-        k, g = self.data.size, self.memories
-        back = _steps_down(self.data.back_s, self.step_s)
-        best = np.full((k, g), np.inf)
-        home = np.zeros((k, g), dtype=np.int64)
-        for t0 in range(0, self.last_step + 1, CHECK_EVERY_STEPS):
-            if budget is not None:
-                budget.check()
-            block = self.steps[t0:t0 + CHECK_EVERY_STEPS]
-            at = np.arange(t0, t0 + block.shape[0])
-            timed = block + weight * self.step_s * (at[:, None, None] + back[None, :, None])
-            first = np.argmin(timed, axis=0)
-            value = np.take_along_axis(timed, first[None], axis=0)[0]
-            better = value < best
-            best[better], home[better] = value[better], first[better] + t0
-        self._home = home
-        return best
+        return best + home[:, None] - mu
 
     def leg_least(self, duals: NDArray[np.float64], mu: float, weight: float,
                   ahead: NDArray[np.float64], budget: TimeBudget | None = None
@@ -160,7 +137,7 @@ class CapWalks:
             if not ok.any():
                 continue
             cells = np.where(ok, arrive[:, :, None] * (k * g) + targets, 0)
-            value = here[:, None, :] - duals[None, :, None] + flat[cells]
+            value = here[:, None, :] + self._arc[:, :, None] + flat[cells]
             np.minimum(out, np.where(ok, value, np.inf).min(axis=2), out=out)
         return np.where(d.leg_ok, out, np.inf)
 
@@ -176,12 +153,13 @@ class CapWalks:
     def ahead(self, duals: NDArray[np.float64], mu: float, weight: float,
               budget: TimeBudget | None = None) -> NDArray[np.float64]:
         """(step, task, memory): the least reduced cost still to come from the state,
-        ``weight`` times the step home and ``-mu`` included (inf: the state cannot get
-        home in time). A route at the task at time t, with that ng memory, has at
-        least ``ahead[floor(t / step_s)] - weight * t`` still to come: its legs on from
+        ``weight`` times the time still to fly and ``-mu`` included (inf: the state
+        cannot get home in time). A route at the task at time t, with that ng memory,
+        has at least ``ahead[floor(t / step_s)]`` still to come: its legs on from
         there, rounded down, reach the grid's states no later than its own times."""
         k, g = self.data.size, self.memories
-        back = _steps_down(self.data.back_s, self.step_s)
+        _, arc, home = self.ng.leg_costs(duals, weight)
+        home = home - mu
         ahead = np.full_like(self.steps, np.inf)
         flat = ahead.reshape(-1)
         moves, targets = self._moves
@@ -191,8 +169,7 @@ class CapWalks:
             arrive = t + self.legs
             ok = moves & (arrive <= self.latest[None, :])[:, :, None]
             cells = np.where(ok, arrive[:, :, None] * (k * g) + targets, 0)
-            onward = np.where(ok, -duals[None, :, None] + flat[cells], np.inf).min(axis=1)
-            home = weight * self.step_s * (t + back) - mu
+            onward = np.where(ok, arc[:, :, None] + flat[cells], np.inf).min(axis=1)
             ahead[t] = np.where((t <= self.latest)[:, None],
                                 np.minimum(home[:, None], onward), np.inf)
         return ahead
@@ -221,7 +198,7 @@ class CapWalks:
         for cell in order.tolist():
             b, mem = divmod(cell, self.memories)
             column = self.steps[:, b, mem]
-            t = int(np.argmin(column) if self._home is None else self._home[b, mem])
+            t = int(np.argmin(column))
             walk = self._trace(t, b, mem, float(column[t]))
             if walk is not None and walk not in out:
                 out.append(walk)
@@ -233,7 +210,7 @@ class CapWalks:
         """A walk that reaches state (t, b, mem) at ``value``, by going back through
         states whose value plus the move's equals it."""
         walk = [b]
-        while not (t == self.first[b] and mem == 1 and _same(self._start[b], value)):
+        while not (t == self.first[b] and mem == ALONE and _same(self._start[b], value)):
             step = self._step_back(t, b, mem, value)
             if step is None:
                 return None

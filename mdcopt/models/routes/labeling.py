@@ -98,7 +98,7 @@ class Labeling:
     time_bounds
         Instead of ``ng_bounds`` (with ``ng``): the completion bounds of a time grid,
         ``(ahead, step_s)`` of :meth:`mdcopt.models.routes.cap_walks.CapWalks.ahead`;
-        a label at time t is bounded by ``ahead[floor(t / step_s)] - weight * t``.
+        a label at time t still adds at least ``ahead[floor(t / step_s)]``.
     """
 
     def __init__(self, data: ClassData, cls: int, query: PricingQuery, *,
@@ -111,6 +111,7 @@ class Labeling:
         self.max_labels, self.budget = max_labels, budget
         bounded = ng_bounds is not None or time_bounds is not None
         self.ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
+        self.alone = 0 if ng is None else int(ng.alone)  # type: ignore[attr-defined]
         self.ng_bounds, self.time_bounds = ng_bounds, time_bounds
         # Label columns.
         self.node: list[int] = []
@@ -146,7 +147,7 @@ class Labeling:
         if self.time_bounds is not None:
             ahead, step_s = self.time_bounds
             step = min(int(t / step_s), ahead.shape[0] - 1)
-            return float(ahead[step, b, mem]) - self.q.weight * t
+            return float(ahead[step, b, mem])
         if self.ng_bounds is not None:
             return float(self.ng_bounds[b, mem])
         return -math.inf
@@ -195,9 +196,9 @@ class Labeling:
             if t > d.finish_cap_s[b] or (d.powered and e + d.back_j[b] > d.battery_cap_j):
                 continue
             r = q.weight * t - q.duals[b]
-            if r + self._still_to_come(b, 1, t) > q.threshold + COMPARE_ATOL:
+            if r + self._still_to_come(b, self.alone, t) > q.threshold + COMPARE_ATOL:
                 continue
-            frontier.append(self._insert(b, 1 << b, t, e, r, self.profit[b], -1, 1))
+            frontier.append(self._insert(b, 1 << b, t, e, r, self.profit[b], -1, self.alone))
         return frontier
 
     def _extend(self, p: int, fresh: dict[tuple[int, int], list[int]]) -> list[int]:
@@ -222,7 +223,7 @@ class Labeling:
             sp = sp0 + self.profit[b]
             if self._hopeless(r, sp):
                 continue
-            mem = 1
+            mem = self.alone
             if self.ng_to is not None:
                 mem = int(self.ng_to[a, b, self.memory[p]])
                 if mem < 0 or r + self._still_to_come(b, mem, t) > q.threshold + COMPARE_ATOL:

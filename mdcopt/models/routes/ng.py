@@ -13,6 +13,15 @@ from mdcopt.tolerances import COMPARE_ATOL, REDUCED_COST_TOL
 NG_SIZE = 8
 """Neighbourhood size of the ng-route relaxation (each task remembers its 7 nearest)."""
 
+ALONE = 0
+"""The index of the memory that holds its task alone (the memory of a first visit)."""
+
+
+def memory_count(size: int, tasks: int) -> int:
+    """Memories a task can have in an ng relaxation of neighbourhoods of ``size`` over
+    ``tasks`` tasks: every subset of its neighbours, itself always in."""
+    return 1 << (min(size, tasks) - 1)
+
 
 class NgRelaxation:
     """ng-route relaxation of a class's routes, as a DP over (task, ng-memory) states.
@@ -25,33 +34,45 @@ class NgRelaxation:
     negative reduced costs (routes may repeat tasks or break limits: they serve the LP
     bound only); ``completion_bounds`` gives, for every state, a lower bound on the
     reduced cost of any elementary completion, which prunes the enumeration.
+
+    A memory at b always holds b, so only the other neighbours are stored: bit i - 1
+    of a memory index stands for ``hood[b, i]`` (i >= 1), and :data:`ALONE` is {b}.
     """
+
+    alone = ALONE
+    """The memory index of a first visit (for the labeling, which this module imports)."""
 
     def __init__(self, data: ClassData, size: int = NG_SIZE):
         k = data.size
         self.data = data
         self.g = g = min(size, k)
+        self.memories = memory_count(size, k)
         dist = np.where(np.eye(k, dtype=bool), -1.0, data.leg_s)  # itself first
         self.hood = np.argsort(dist, axis=1, kind="stable")[:, :g]  # (k, g)
         pos = np.full((k, k), -1, dtype=np.int64)
         for j in range(k):
             pos[j, self.hood[j]] = np.arange(g)
-        memories = np.arange(1 << g)
-        bits = (memories[:, None] >> np.arange(g)[None, :]) & 1  # (2^g, g)
+        held = (np.arange(self.memories) << 1) | 1  # each memory's neighbours, itself in
+        bits = (held[:, None] >> np.arange(g)[None, :]) & 1  # (memories, g)
         # to[i, b, mem] = memory index at b after i -> b from memory mem at i, or -1.
-        self.to = np.full((k, k, 1 << g), -1, dtype=np.int64)
+        self.to = np.full((k, k, self.memories), -1, dtype=np.int64)
         for i in range(k):
             for b in np.flatnonzero(data.leg_ok[i]).tolist():
                 keep = pos[b, self.hood[i]]  # where i's neighbours sit in N_b (-1: absent)
                 present = keep >= 0
-                new = np.ones(1 << g, dtype=np.int64)  # bit 0: b itself
+                new = np.ones(self.memories, dtype=np.int64)  # bit 0: b itself
                 if present.any():
                     new = new | (bits[:, present] << keep[present][None, :]).sum(axis=1)
+                new = new >> 1  # b itself is not stored
                 if pos[i, b] >= 0:  # b is in i's memory neighbourhood: barred if remembered
                     new = np.where(bits[:, pos[i, b]] == 1, -1, new)
                 self.to[i, b] = new
 
-    def _arc_costs(self, duals: NDArray[np.float64], weight: float) -> tuple[np.ndarray, ...]:
+    def leg_costs(self, duals: NDArray[np.float64], weight: float
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The reduced cost of each first leg, each leg a -> b (inf: not allowed) and
+        each flight home: ``weight`` times its time, less the dual of the task it
+        reaches."""
         data = self.data
         start = np.where(data.out_ok, weight * (data.out_s + data.tran_s) - duals, np.inf)
         arc = np.where(data.leg_ok, weight * (data.leg_s + data.tran_s[None, :])
@@ -60,12 +81,12 @@ class NgRelaxation:
         return start, arc, end
 
     def _forward(self, duals: NDArray[np.float64], weight: float) -> list[np.ndarray]:
-        start, arc, _ = self._arc_costs(duals, weight)
-        k, full = self.data.size, 1 << self.g
+        start, arc, _ = self.leg_costs(duals, weight)
+        k, full = self.data.size, self.memories
         layer = np.full((k, full), np.inf)
-        layer[np.arange(k), 1] = start
+        layer[np.arange(k), ALONE] = start
         layers = [layer]
-        # Flat target of (i, b, mem): b * 2^g + memory at b, -1 where the move is barred.
+        # Flat target of (i, b, mem): b * memories + memory at b, -1 where the move is barred.
         flat_to = np.where(self.to >= 0, np.arange(k)[None, :, None] * full + self.to, -1)
         for _ in range(1, k):
             val = layer[:, None, :] + arc[:, :, None]  # (i, b, mem)
@@ -81,7 +102,7 @@ class NgRelaxation:
     def price(self, cls: int, duals: NDArray[np.float64], mu: float, weight: float,
               threshold: float = -REDUCED_COST_TOL, limit: int = 40) -> list[tuple[float, Route]]:
         """The most negative ng-routes (at most ``limit``), reconstructed by backtracking."""
-        start, arc, end = self._arc_costs(duals, weight)
+        start, arc, end = self.leg_costs(duals, weight)
         layers = self._forward(duals, weight)
         cands: list[tuple[float, int, int, int]] = []
         for depth, layer in enumerate(layers):
@@ -122,16 +143,16 @@ class NgRelaxation:
             i, m_i = int(ii[hit[0]]), int(mm[hit[0]])
             route.append(i)
             b, mem, value, depth = i, m_i, prev[i, m_i], depth - 1
-        if abs(start[b] - value) > COMPARE_ATOL + 1e-12 * abs(value) or mem != 1:
+        if abs(start[b] - value) > COMPARE_ATOL + 1e-12 * abs(value) or mem != ALONE:
             return None
         return route[::-1]
 
     def completion_bounds(self, duals: NDArray[np.float64], mu: float,
                           weight: float) -> np.ndarray:
-        """(k, 2^g): a lower bound on the reduced cost still to come from each state,
-        return home and -mu included."""
-        _, arc, end = self._arc_costs(duals, weight)
-        k, full = self.data.size, 1 << self.g
+        """(k, memories): a lower bound on the reduced cost still to come from each
+        state, return home and -mu included."""
+        _, arc, end = self.leg_costs(duals, weight)
+        k, full = self.data.size, self.memories
         bound = np.repeat((end - mu)[:, None], full, axis=1)
         rows = np.arange(k)[None, :, None]
         barred = self.to < 0

@@ -45,7 +45,7 @@ from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
 from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
-from mdcopt.models.routes.ng import NgRelaxation
+from mdcopt.models.routes.ng import NgRelaxation, memory_count
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns, plan_of_walks
 
@@ -54,7 +54,7 @@ GRID_STEPS = (3000, 24000)
 column generation converges on quickly, then as fine a one as the memory cap allows
 (fewer steps there), from the coarse one's columns."""
 
-NG_SIZE = 6
+NG_SIZE = 8
 """ng neighbourhood size of the walks."""
 
 MAX_GRID_CELLS = 40_000_000
@@ -217,7 +217,7 @@ def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
 @dataclass(frozen=True)
 class Bounded:
     """One class's coarse walks at the best bound's duals: the least reduced cost from
-    each grid time home (``ahead``) and through each leg (``through``)."""
+    each grid state home (``ahead``) and through each leg (``through``)."""
 
     c: int
     walks: CapWalks
@@ -345,7 +345,7 @@ def _walks(ctx: SolveContext, datas: list[ClassData], steps: int
     horizons = [min(m * ctx.value_s, float(np.max(d.finish_cap_s + d.back_s)))
                 if d.size else 0.0 for d in datas]
     longest = max(horizons)
-    cells = sum(d.size * (1 << min(NG_SIZE, d.size)) for d in datas)
+    cells = sum(d.size * memory_count(NG_SIZE, d.size) for d in datas if d.size)
     fewest_s = longest * cells / MAX_GRID_CELLS
     least_s = min(least_leg_s(d) for d in datas if d.size)
     if not least_s >= fewest_s:
