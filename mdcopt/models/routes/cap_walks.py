@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import ClassData
 from mdcopt.models.routes.labeling import Labeling, PricingQuery, Route
-from mdcopt.models.routes.ng import ALONE, NgRelaxation
+from mdcopt.models.routes.ng import NgRelaxation
 
 CHECK_EVERY_STEPS = 256
 """Grid steps between two looks at the budget."""
@@ -97,7 +97,7 @@ class CapWalks:
         flat = self._flat
         flat.fill(np.inf)
         for b in np.flatnonzero(np.isfinite(self._start)).tolist():
-            flat[(self.first[b] * k + b) * g + ALONE] = self._start[b]
+            flat[(self.first[b] * k + b) * g + self.ng.alone] = self._start[b]
         best = np.full((k, g), np.inf)
         heads = np.arange(k)[None, :]
         for t in range(self.last_step + 1):
@@ -210,7 +210,7 @@ class CapWalks:
         """A walk that reaches state (t, b, mem) at ``value``, by going back through
         states whose value plus the move's equals it."""
         walk = [b]
-        while not (t == self.first[b] and mem == ALONE and _same(self._start[b], value)):
+        while not (t == self.first[b] and mem == self.ng.alone and _same(self._start[b], value)):
             step = self._step_back(t, b, mem, value)
             if step is None:
                 return None

@@ -13,10 +13,6 @@ from mdcopt.tolerances import COMPARE_ATOL, REDUCED_COST_TOL
 NG_SIZE = 8
 """Neighbourhood size of the ng-route relaxation (each task remembers its 7 nearest)."""
 
-ALONE = 0
-"""The index of the memory that holds its task alone (the memory of a first visit)."""
-
-
 def memory_count(size: int, tasks: int) -> int:
     """Memories a task can have in an ng relaxation of neighbourhoods of ``size`` over
     ``tasks`` tasks: every subset of its neighbours, itself always in."""
@@ -36,11 +32,11 @@ class NgRelaxation:
     reduced cost of any elementary completion, which prunes the enumeration.
 
     A memory at b always holds b, so only the other neighbours are stored: bit i - 1
-    of a memory index stands for ``hood[b, i]`` (i >= 1), and :data:`ALONE` is {b}.
+    of a memory index stands for ``hood[b, i]`` (i >= 1), and :attr:`alone` is {b}.
     """
 
-    alone = ALONE
-    """The memory index of a first visit (for the labeling, which this module imports)."""
+    alone = 0
+    """The index of the memory that holds its task alone (the memory of a first visit)."""
 
     def __init__(self, data: ClassData, size: int = NG_SIZE):
         k = data.size
@@ -84,7 +80,7 @@ class NgRelaxation:
         start, arc, _ = self.leg_costs(duals, weight)
         k, full = self.data.size, self.memories
         layer = np.full((k, full), np.inf)
-        layer[np.arange(k), ALONE] = start
+        layer[np.arange(k), self.alone] = start
         layers = [layer]
         # Flat target of (i, b, mem): b * memories + memory at b, -1 where the move is barred.
         flat_to = np.where(self.to >= 0, np.arange(k)[None, :, None] * full + self.to, -1)
@@ -143,7 +139,7 @@ class NgRelaxation:
             i, m_i = int(ii[hit[0]]), int(mm[hit[0]])
             route.append(i)
             b, mem, value, depth = i, m_i, prev[i, m_i], depth - 1
-        if abs(start[b] - value) > COMPARE_ATOL + 1e-12 * abs(value) or mem != ALONE:
+        if abs(start[b] - value) > COMPARE_ATOL + 1e-12 * abs(value) or mem != self.alone:
             return None
         return route[::-1]
 
