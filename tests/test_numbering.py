@@ -36,7 +36,7 @@ def test_components_carry_the_papers_labels():
         assert getattr(compact, name).doc
     arcs, _ = build_arc_model(instance)
     for name in ("every_task_once_15ef", "energy_15c_fleet", "deadline_15d_cuts",
-                 "energy_15c_cuts"):
+                 "energy_15c_cuts", "battery_15c_count_cuts"):
         assert getattr(arcs, name).doc
     names = {c.name for c in [*compact.component_objects(), *arcs.component_objects()]}
     assert not any("_16" in n for n in names)

@@ -164,6 +164,7 @@ def test_time_limit_gives_no_optimal_claim():
 def test_arc_model_components_are_named_after_the_paper():
     model, _ = build_arc_model(tiny(0), "avg")
     for name in ("every_task_once_15ef", "deadline_15d_cuts", "energy_15c_cuts",
+                 "battery_15c_count_cuts",
                  "energy_15c_fleet", "subtour_cuts", "flow", "fleet_size"):
         assert getattr(model, name).doc
 

@@ -17,6 +17,7 @@ each is valid).
 from __future__ import annotations
 
 from collections.abc import Callable
+from collections.abc import Set as AbstractSet
 from functools import partial
 from typing import Any
 
@@ -204,11 +205,15 @@ def resource_cut(model: pyo.ConcreteModel, c: int, nodes: set[int], leg: Any,
     cuts.add(sum(terms) <= 0)
 
 
+def into_legs(model: pyo.ConcreteModel, tasks: AbstractSet[int]) -> list[tuple[int, int, int]]:
+    """Every class's legs into the task set (instance indices) from outside it."""
+    return [arc for j in tasks for arc in model.into_task[j]
+            if arc[1] == DEPOT or int(model.task_of[arc[0], arc[1]]) not in tasks]
+
+
 def cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:
     """DFJ cut in cut form: at least one leg enters the task set from outside."""
-    legs = [arc for j in tasks for arc in model.into_task[j]
-            if arc[1] == DEPOT or int(model.task_of[arc[0], arc[1]]) not in tasks]
-    model.subtour_cuts.add(sum(model.x[arc] for arc in legs) >= 1)
+    model.subtour_cuts.add(sum(model.x[arc] for arc in into_legs(model, tasks)) >= 1)
 
 
 SCALE = 1_000_000

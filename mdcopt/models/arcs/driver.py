@@ -7,7 +7,8 @@ for the improving solutions HiGHS reported on the way
 
 1. **Root.** The LP over every number of routes with every violated connectivity cut
    (separated exactly: islands, else max-flow), then the energy cuts it breaks
-   (:class:`mdcopt.models.arcs.cuts.EnergySeparator`; every LP of the loop does the
+   (:class:`mdcopt.models.arcs.cuts.EnergySeparator`), then the rounded battery cuts
+   (:mod:`mdcopt.models.arcs.battery_count_cuts`; every LP of the loop does the
    same): a bound for all branches, so the reported bound is
    never the trivial one once the root is solved (and an LP the time limit stops keeps
    its last round's bound). For ``avg``, its reduced costs fix the legs no plan as good
@@ -47,6 +48,7 @@ import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 
+from mdcopt.models.arcs.battery_count_cuts import BatteryCountSeparator
 from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
     EnergySeparator,
@@ -170,6 +172,10 @@ class ArcLoop:
         self.route_time = (RouteTimeSeparator(self.model, self.data)
                            if ctx.objective == "makespan" and not ctx.shortened else None)
         self.energy = EnergySeparator(self.model, self.data)
+        # The tour bound is of the tasks' distances: not of shortened legs.
+        self.battery_count = (None if ctx.shortened else
+                              BatteryCountSeparator(self.model, self.data, ctx.instance,
+                                                    ctx.budget))
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
@@ -248,6 +254,8 @@ class ArcLoop:
         added = len(sets) + len(class_sets) + self._separate_route_time(values)
         if not added:
             added = self.energy.separate(values)
+        if not added and self.battery_count is not None:
+            added = self.battery_count.separate(values)
         self.cuts += added
         return added
 
@@ -542,6 +550,7 @@ class ArcLoop:
                               arc_branch_fixed_legs=self.branch_fixed,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
                               arc_energy_cuts=len(self.model.energy_15c_cuts),
+                              arc_battery_count_cuts=len(self.model.battery_15c_count_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
                               arc_cap_probes=self.probes,
                               arc_time_flows=self.time_flows)

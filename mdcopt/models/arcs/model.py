@@ -27,6 +27,9 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   spent before each task S is entered from and after each task it is left to, use at
   most one battery per entry (:func:`energy_cut`); added for the task set of each
   route of a solution that needs more than the battery.
+* ``battery_15c_count_cuts``: a task set that no single route of any class can serve
+  within its battery (a proven bound of its shortest tour) is entered at least twice
+  (:mod:`mdcopt.models.arcs.battery_count_cuts`), separated on LP solutions.
 * ``route_time_cuts`` (makespan): the same cut with times against the best plan's
   makespan, separated on LP solutions (:mod:`mdcopt.models.arcs.makespan_cuts`);
   ``route_time_probe_cuts``: the same against a lower cap, for one probe of
@@ -268,6 +271,9 @@ def build_arc_model(instance: Instance, objective: Objective = "avg", shorten: b
         doc="route prefixes that miss a deadline (15d), added lazily")
     model.energy_15c_cuts = pyo.ConstraintList(
         doc="routes that need more than the battery (15c), added lazily")
+    model.battery_15c_count_cuts = pyo.ConstraintList(
+        doc="task sets no single route serves within the battery (15c): entered twice, "
+            "added lazily")
     model.route_time_cuts = pyo.ConstraintList(
         doc="makespan: a UAV's legs touching a task set within the best plan's makespan, "
             "s (valid for every plan at least as good)")
