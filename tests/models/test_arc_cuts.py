@@ -16,6 +16,7 @@ from pyomo.contrib.appsi.base import TerminationCondition
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.arcs import driver as driver_module
+from mdcopt.models.arcs.battery_count_cuts import BatteryCountSeparator
 from mdcopt.models.arcs.cap_probes import probe_caps
 from mdcopt.models.arcs.cuts import (
     EnergySeparator,
@@ -598,8 +599,11 @@ def test_time_flows_are_tried_only_where_the_plan_finishes_near_its_deadlines(ga
     # Kept whenever tried (gap share 0), so the model holds them exactly where the trial
     # ran. The optimum of shared depot 1 finishes its tasks at a median 0.63 of their
     # deadlines, that of shared depot 2 at 0.22: the gate (0.45) lets only the first
-    # through; without it (a share of -1) both are tried.
+    # through; without it (a share of -1) both are tried. The trial runs only while the
+    # root leaves a gap, which the rounded battery cuts close on shared depot 2: they are
+    # left out here.
     monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
+    monkeypatch.setattr(BatteryCountSeparator, "separate", lambda self, values: 0)
     if not gate:
         monkeypatch.setattr(driver_module, "TIME_FLOW_BINDING_SHARE", -1.0)
     for seed, tried in ((1, True), (2, not gate)):

@@ -11,7 +11,10 @@ each is valid).
 * ``energy_15c_cuts``: the lifted energy cut of a task set (:func:`energy_cut`), one
   case of :func:`resource_cut` (the makespan's route-time cuts are the other:
   :mod:`mdcopt.models.arcs.makespan_cuts`), for each route of an integer solution that
-  needs more than the battery, and on LP solutions (:class:`EnergySeparator`).
+  needs more than the battery, and on LP solutions (:class:`EnergySeparator`);
+* ``battery_15c_count_cuts``: the rounded battery cuts, in
+  :mod:`mdcopt.models.arcs.battery_count_cuts` (they share :func:`into_legs` with the
+  DFJ cut).
 """
 
 from __future__ import annotations
