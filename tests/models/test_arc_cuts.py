@@ -255,20 +255,26 @@ def test_energy_separator_cuts_off_half_a_route_over_the_battery():
     assert EnergySeparator(model, data).separate(arc_values(model)) == 0
 
 
-def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
-    # The brute-force comparisons run with the energy cuts separated on the LPs: they
-    # are really added on these instances.
+def cuts_added_on_shared_depots(monkeypatch, separator) -> int:
+    """The cuts the separator class's ``separate`` adds over the arc solves of the
+    eight shared-depot instances."""
     added = []
-    separate = EnergySeparator.separate
+    separate = separator.separate
 
     def counted(self, values):
         added.append(separate(self, values))
         return added[-1]
 
-    monkeypatch.setattr(EnergySeparator, "separate", counted)
+    monkeypatch.setattr(separator, "separate", counted)
     for seed in range(8):
         solve_arcs(SolveContext.create(shared_depot(seed), "avg", 30.0))
-    assert sum(added) > 0
+    return sum(added)
+
+
+def test_the_arc_solve_separates_energy_cuts_on_its_lps(monkeypatch):
+    # The brute-force comparisons run with the energy cuts separated on the LPs: they
+    # are really added on these instances.
+    assert cuts_added_on_shared_depots(monkeypatch, EnergySeparator) > 0
 
 
 def _relax(model: pyo.ConcreteModel, relaxed: bool) -> None:

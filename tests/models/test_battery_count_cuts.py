@@ -12,13 +12,11 @@ from hypothesis import strategies as st
 
 from mdcopt.models.arcs import battery_count_cuts
 from mdcopt.models.arcs.battery_count_cuts import BatteryCountSeparator
-from mdcopt.models.arcs.driver import solve_arcs
 from mdcopt.models.arcs.model import arc_values, build_arc_model
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import route_energy_j
-from mdcopt.models.context import SolveContext
 
-from .test_arc_cuts import _fly, shared_depot
+from .test_arc_cuts import _fly, cuts_added_on_shared_depots, shared_depot
 
 
 def _separator(seed: int):
@@ -113,17 +111,7 @@ def test_separator_cuts_off_one_route_over_the_battery():
 def test_the_arc_solve_separates_battery_count_cuts_on_its_lps(monkeypatch):
     # The brute-force comparisons (test_arc_cuts) run with these cuts: they are
     # really added on the shared-depot instances.
-    added = []
-    separate = BatteryCountSeparator.separate
-
-    def counted(self, values):
-        added.append(separate(self, values))
-        return added[-1]
-
-    monkeypatch.setattr(BatteryCountSeparator, "separate", counted)
-    for seed in range(8):
-        solve_arcs(SolveContext.create(shared_depot(seed), "avg", 30.0))
-    assert sum(added) > 0
+    assert cuts_added_on_shared_depots(monkeypatch, BatteryCountSeparator) > 0
 
 
 def test_grown_sets_cut_one_route_of_a_class_of_several_uavs():
