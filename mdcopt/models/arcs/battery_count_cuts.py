@@ -32,7 +32,7 @@ import pyomo.environ as pyo
 from numpy.typing import NDArray
 
 from mdcopt.instance import Instance
-from mdcopt.models.arcs.cuts import into_legs
+from mdcopt.models.arcs.cuts import into_legs, node_flow
 from mdcopt.models.arcs.model import ArcModelData
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.tsp import solve_tsp
@@ -79,7 +79,7 @@ class BatteryCountSeparator:
         self.arcs = list(model.A)
         index = model.leg_index
         self._class = index.cls
-        self._tail, self._head = index.tail_task - 1, index.head_task - 1  # -1: a depot
+        self._head = index.head_task - 1  # -1: a depot
         self._leg_j = np.array([float(model.leg_j[arc]) for arc in self.arcs])
         powered = [d.battery_cap_j for d in data.datas if d.powered]
         self._least_battery_j = min(powered, default=np.inf)
@@ -123,9 +123,7 @@ class BatteryCountSeparator:
         :data:`ENERGY_SHARE` of the smallest battery reaching its tasks. Most energy
         first."""
         n = self.instance.n
-        between = (self._tail >= 0) & (self._head >= 0)
-        flow = np.zeros((n, n))
-        np.add.at(flow, (self._tail[between], self._head[between]), values[between])
+        flow = node_flow(self.model, n, values)[1:, 1:]  # between tasks
         link = flow + flow.T
         into = self._head >= 0
         reach_j = np.bincount(self._head[into], weights=(values * self._leg_j)[into],

@@ -256,17 +256,26 @@ def _islands(graph: object) -> list[set[int]]:
             for label in np.unique(labels) if label != labels[DEPOT]]
 
 
+def node_flow(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
+              on: NDArray[np.bool_] | None = None) -> NDArray[np.float64]:
+    """(n + 1, n + 1) flow of the solution ``values`` (the legs in the order of
+    ``model.A``) between nodes, summed over the classes (0: the depots, j + 1: task j);
+    only the legs ``on``, by default all."""
+    index = model.leg_index
+    on = np.ones(values.shape, dtype=bool) if on is None else on
+    flow = np.zeros((n + 1, n + 1))
+    np.add.at(flow, (index.tail_task[on], index.head_task[on]), values[on])
+    return flow
+
+
 def violated_sets(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
                   tol: float = FRACTIONAL_TOL) -> list[set[int]]:
     """Task sets S that the (fractional) solution ``values`` (the legs in the order of
     ``model.A``, :func:`arc_values`) enters less than once: its islands (:func:`_islands`)
     if it has any, else by a max-flow from the depots to each task. Empty only if the
     solution breaks no DFJ cut (an exact separation)."""
-    index = model.leg_index
-    on = (values > tol) & (index.head != DEPOT)
-    cap = np.zeros((n + 1, n + 1))
-    np.add.at(cap, (index.tail_task[on], index.head_task[on]), values[on])
-    graph = _graph(cap)
+    on = (values > tol) & (model.leg_index.head != DEPOT)
+    graph = _graph(node_flow(model, n, values, on))
     islands = _islands(graph)
     if islands:
         return [{v - 1 for v in island} for island in islands]
