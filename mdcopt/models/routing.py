@@ -1,4 +1,5 @@
-"""OR-Tools routing: the incumbent plan for the exact solver, and a method of its own.
+"""OR-Tools routing: the incumbent plan for the exact solver, and a method of its own;
+and OR-Tools' max-flow, for the arc model's cut separation (:class:`MaxFlow`).
 
 This is the only module of mdcopt that imports ortools (its API moves between
 versions). The instance maps onto the routing model as follows:
@@ -27,7 +28,9 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+from ortools.graph.python import max_flow
 
 from mdcopt.evaluator import evaluate, no_plan_result
 from mdcopt.feasibility import plan_cap_s
@@ -273,3 +276,70 @@ def _rank(result: Result) -> tuple[int, int, float]:
     """Fewer unserved tasks, then fewer violations, then the lower objective."""
     objective = math.inf if result.objective_s is None else result.objective_s
     return (len(result.unserved), len(result.violations), objective)
+
+
+class MaxFlow:
+    """Maximum flows on one directed graph of integer capacities, one sink at a time
+    (OR-Tools' push-relabel ``SimpleMaxFlow``).
+
+    The arc model's separation solves one per task on each LP solution: with scipy's
+    ``maximum_flow`` each took 0.3-0.7 ms at n = 50, almost all of it in building its
+    sparse matrices, 5.2 s of a 60 s solve (edge take-off, seed 5); here 15 us.
+
+    Parameters
+    ----------
+    capacity
+        (nodes, nodes) integer capacities; capacity[a, b] > 0 is an arc a -> b.
+    """
+
+    def __init__(self, capacity: NDArray[np.int64]):
+        self._flow = max_flow.SimpleMaxFlow()
+        self._source = -1
+        tails, heads = np.nonzero(capacity > 0)
+        if len(tails):
+            self._flow.add_arcs_with_capacity(tails, heads, capacity[tails, heads])
+
+    def value(self, source: int, sink: int) -> int:
+        """The maximum flow from ``source`` to ``sink`` (0 if no arc touches them)."""
+        if source == sink:
+            raise ValueError("the source is the sink")
+        status = self._flow.solve(source, sink)
+        if status != max_flow.SimpleMaxFlow.OPTIMAL:
+            raise RuntimeError(f"OR-Tools max-flow ended with status {status}")
+        self._source = source
+        return int(self._flow.optimal_flow())
+
+    def source_side(self) -> set[int]:
+        """After :meth:`value`: the nodes the source reaches in the residual graph of
+        that maximum flow (the source side of the minimum cut nearest the source, the
+        same for every maximum flow)."""
+        # A source no arc touches is no node of OR-Tools' graph: it reaches itself.
+        return {self._source, *(int(v) for v in self._flow.get_source_side_min_cut())}
+
+
+TOUR_SCALE = 1000.0
+"""Distances become integers for :func:`short_tour` at this many units per metre."""
+
+
+def short_tour(xy: NDArray[np.float64]) -> list[int]:
+    """A short tour through the points ``xy`` from node 0, as the nodes 1.. in order:
+    OR-Tools' cheapest-arc tour improved by its local search to a local optimum (no
+    metaheuristic, so the same tour on every run). Not proven shortest: a quick
+    witness that a tour this short exists (the rounded battery cuts' check,
+    :mod:`mdcopt.models.arcs.battery_count_cuts`)."""
+    nodes = len(xy)
+    if nodes <= 3:
+        return list(range(1, nodes))
+    dist = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    manager = pywrapcp.RoutingIndexManager(nodes, 1, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    routing.SetArcCostEvaluatorOfAllVehicles(
+        _register(routing, manager, np.rint(dist * TOUR_SCALE).astype(np.int64)))
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    solution = routing.SolveWithParameters(params)
+    order, index = [], solution.Value(routing.NextVar(routing.Start(0)))
+    while not routing.IsEnd(index):
+        order.append(manager.IndexToNode(index))
+        index = solution.Value(routing.NextVar(index))
+    return order

@@ -23,7 +23,7 @@ from mdcopt.feasibility import longest_leg_m
 from mdcopt.instance import Instance
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.context import Outcome, SolveContext
-from mdcopt.models.highs import exact_highs, solve_appsi
+from mdcopt.models.highs import BoundStop, exact_highs, solve_appsi
 
 
 def _degree_rule(model: pyo.ConcreteModel, v: int) -> pyo.Expression:
@@ -91,14 +91,26 @@ def _tour(model: pyo.ConcreteModel) -> list[int]:
         prev, cur = cur, nxt
 
 
-def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, float, bool]:
+def solve_tsp(xy: np.ndarray, budget: TimeBudget, enough_m: float = math.inf
+              ) -> tuple[list[int] | None, float, bool]:
     """Shortest tour through ``xy`` from node 0, within ``budget``.
+
+    Parameters
+    ----------
+    xy
+        The points, node 0 first.
+    budget
+        The time the loop may take.
+    enough_m
+        Stop once the bound reaches this length, m (for a caller that only asks
+        whether every tour is longer; inf: never).
 
     Returns
     -------
     (tour, bound_m, optimal)
-        The tour as nodes 1..n in order (``None`` if time ran out before one was
-        found), a proven lower bound on its length, and whether it is proven optimal.
+        The tour as nodes 1..n in order (``None`` if time ran out, or the bound
+        reached ``enough_m``, before one was found), a proven lower bound on its
+        length, and whether it is proven optimal.
     """
     n_nodes = len(xy)
     if n_nodes <= 3:  # one tour only (or none to make)
@@ -109,7 +121,7 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, flo
 
     model = build_tsp_model(xy)
     opt = exact_highs()
-    bound = 0.0
+    bound, stop = 0.0, None
     while True:
         try:
             res = solve_appsi(opt, model, budget, mip=True)
@@ -117,7 +129,7 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, flo
             return None, bound, False
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             bound = max(bound, float(res.best_objective_bound))
-        if res.termination_condition != TerminationCondition.optimal:
+        if bound >= enough_m or res.termination_condition != TerminationCondition.optimal:
             return None, bound, False
         res.solution_loader.load_vars()
         comps = _components(model)
@@ -128,6 +140,9 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget) -> tuple[list[int] | None, flo
             model.subtour_cuts.add(
                 sum(model.x[e] for e in model.E if e[0] in inside and e[1] in inside)
                 <= len(comp) - 1)
+        if stop is None and math.isfinite(enough_m):  # HiGHS's object exists from now on
+            stop = BoundStop(opt)
+            stop.at_least = enough_m
 
 
 def is_plain_tsp(instance: Instance) -> bool:

@@ -7,6 +7,7 @@ import itertools
 
 import numpy as np
 import pyomo.environ as pyo
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -56,6 +57,37 @@ def test_no_single_route_exactly_when_every_order_is_over_the_battery(seed):
     claimed = separator.no_single_route(tasks)
     if abs(least - cd.battery_cap_j) > 1e-5 * cd.battery_cap_j:
         assert claimed == (least > cd.battery_cap_j)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_the_quick_tour_only_spares_the_exact_bound(seed):
+    # The quick tour settles a set only where it fits the battery; elsewhere the exact
+    # bound decides. With the quick tour replaced by the worst order (every set goes
+    # to the exact bound) and with the exact bound replaced by one that claims every
+    # set (a set the quick tour fits must never reach it), the answers stay the ones
+    # of every order tried.
+    rng, _, separator, cd = _random_case(seed)
+    tasks = frozenset(int(t) for t in cd.tasks if rng.random() < 0.7)
+    if len(tasks) < 2:
+        tasks = frozenset(int(t) for t in cd.tasks[:2])
+    least = _least_route_j(cd, tasks)
+    if abs(least - cd.battery_cap_j) <= 1e-5 * cd.battery_cap_j:
+        return
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(battery_count_cuts, "short_tour", lambda xy: list(range(1, len(xy))))
+        separator.needs_two.clear()
+        assert separator.no_single_route(tasks) == (least > cd.battery_cap_j)
+    local, order = cd.local_of(), sorted(tasks)
+    quick = [local[order[v - 1]] for v in battery_count_cuts.short_tour(
+        np.vstack([separator.instance.depot_xy[cd.uavs[0]][None, :],
+                   separator.instance.task_xy[order]]))]
+    if route_energy_j(cd, quick) * (1 - 1e-6) <= cd.battery_cap_j:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(battery_count_cuts, "solve_tsp",
+                          lambda xy, budget, enough_m: (None, np.inf, False))
+            separator.needs_two.clear()
+            assert not separator.no_single_route(tasks)
 
 
 @settings(max_examples=40, deadline=None)

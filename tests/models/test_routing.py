@@ -1,9 +1,14 @@
 """OR-Tools routing: constraints as the adapter maps them, and the evaluator's word."""
 
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from mdcopt.evaluator import evaluate
 from mdcopt.generator import ScenarioConfig, generate
 from mdcopt.instance import Task, Uav
-from mdcopt.models.routing import solve_ortools
+from mdcopt.models.routing import MaxFlow, short_tour, solve_ortools
 from mdcopt.plan import Plan
 
 from ..conftest import make_instance
@@ -138,3 +143,42 @@ def test_counted_searches_count_only_where_no_task_is_droppable(monkeypatch):
     expected = routing.search_solution_limit(instance.n, 0.5)
     assert limits == [(False, expected), (False, expected), (True, None), (True, None),
                       (True, None), (False, None), (False, None)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6), nodes=st.integers(2, 12), density=st.floats(0.1, 0.9))
+def test_max_flow_matches_scipy_and_its_cut(seed, nodes, density):
+    # OR-Tools' max-flow against scipy's, and its source side against the nodes the
+    # source reaches in scipy's residual graph (the same set for every maximum flow).
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+
+    rng = np.random.default_rng(seed)
+    capacity = (rng.integers(1, 100, (nodes, nodes))
+                * (rng.random((nodes, nodes)) < density)).astype(np.int64)
+    np.fill_diagonal(capacity, 0)
+    flows = MaxFlow(capacity)
+    graph = csr_matrix(capacity)
+    for sink in range(1, nodes):
+        expected = maximum_flow(graph, 0, sink, method="dinic")
+        assert flows.value(0, sink) == expected.flow_value
+        residual = graph - expected.flow
+        residual.data = np.where(residual.data > 0, residual.data, 0)
+        residual.eliminate_zeros()
+        reach = breadth_first_order(residual, 0, directed=True, return_predecessors=False)
+        assert flows.source_side() == set(reach.tolist())
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_short_tour_visits_every_point_once_and_is_no_shorter_than_the_optimum(seed):
+    from mdcopt.models.budget import TimeBudget
+    from mdcopt.models.tsp import solve_tsp
+
+    xy = np.random.default_rng(seed).random((25, 2)) * 3000.0
+    order = short_tour(xy)
+    assert sorted(order) == list(range(1, 25))
+    points = xy[[0, *order, 0]]
+    length_m = float(np.hypot(*np.diff(points, axis=0).T).sum())
+    _, bound_m, _ = solve_tsp(xy, TimeBudget(30.0))
+    assert bound_m <= length_m * (1 + 1e-9)
+    assert short_tour(xy) == order  # no metaheuristic, no clock: the same tour

@@ -12,8 +12,10 @@ real legs, which are at least the horizontal distances), and its energy at least
 battery of every class that can serve all of S, no plan enters S once.
 
 The tour's bound comes from :func:`mdcopt.models.tsp.solve_tsp` (a proven lower
-bound, whether or not it ends optimal). Not used on shortened legs (hover points),
-which can be shorter than the tasks' distances.
+bound, whether or not it ends optimal), unless OR-Tools' quick tour
+(:func:`mdcopt.models.routing.short_tour`) already fits the battery; it stops once
+it exceeds the battery. Not used on shortened legs (hover points), which can be
+shorter than the tasks' distances.
 
 Separation (a heuristic; the cut holds for every such set), on an LP solution: for
 each class and each share of :data:`SERVED_THRESHOLDS`, the tasks the class serves at
@@ -27,6 +29,8 @@ tour bounds per round.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pyomo.environ as pyo
 from numpy.typing import NDArray
@@ -35,6 +39,7 @@ from mdcopt.instance import Instance
 from mdcopt.models.arcs.cuts import into_legs, node_flow
 from mdcopt.models.arcs.model import ArcModelData
 from mdcopt.models.budget import TimeBudget
+from mdcopt.models.routing import short_tour
 from mdcopt.models.tsp import solve_tsp
 
 SERVED_THRESHOLDS = (0.99, 0.9, 0.7, 0.5)
@@ -151,10 +156,28 @@ class BatteryCountSeparator:
         uav, order = data.uavs[0], sorted(tasks)
         inst = self.instance
         xy = np.vstack([inst.depot_xy[uav][None, :], inst.task_xy[order]])
-        _, tour_m, _ = solve_tsp(xy, self.budget.share(TOUR_S))
-        least_j = (tour_m * float(inst.fly_energy_per_m_j[uav])
-                   + inst.hover_power_w * float(inst.transmission_s[order].sum()))
-        return least_j * (1.0 - BOUND_RTOL) > data.battery_cap_j
+        hover_j = inst.hover_power_w * float(inst.transmission_s[order].sum())
+
+        per_m = float(inst.fly_energy_per_m_j[uav])
+
+        def over(tour_m: float) -> bool:
+            return (tour_m * per_m + hover_j) * (1.0 - BOUND_RTOL) > data.battery_cap_j
+
+        # A tour that fits settles it without the exact bound, which is at most as
+        # long: the same answer, for a fraction of the time.
+        if not over(_length_m(xy, short_tour(xy))):
+            return False
+        # Any bound past this length is over: the loop may stop there.
+        past_m = (data.battery_cap_j / (1.0 - BOUND_RTOL) - hover_j) / per_m
+        _, bound_m, _ = solve_tsp(xy, self.budget.share(TOUR_S),
+                                  enough_m=math.nextafter(past_m, math.inf))
+        return over(bound_m)
+
+
+def _length_m(xy: NDArray[np.float64], order: list[int]) -> float:
+    """The length of the closed tour through ``xy`` from node 0 in ``order``, m."""
+    points = xy[[0, *order, 0]]
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
 
 
 def _grow(link: NDArray[np.float64], reach_j: NDArray[np.float64], seed: int

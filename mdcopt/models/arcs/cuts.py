@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from collections.abc import Set as AbstractSet
+from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
@@ -31,6 +32,7 @@ from numpy.typing import NDArray
 from mdcopt.models.arcs.model import DEPOT, ArcModelData, leg_s, read_solution
 from mdcopt.models.arcs.resource_separation import class_legs, separate_resource_cuts
 from mdcopt.models.classes import ClassData, route_energy_j
+from mdcopt.models.routing import MaxFlow
 from mdcopt.tolerances import FRACTIONAL_TOL, MAXFLOW_TOL
 
 
@@ -220,40 +222,45 @@ def cut_into(model: pyo.ConcreteModel, tasks: set[int]) -> None:
 
 
 SCALE = 1_000_000
-"""Leg values become integer capacities (scipy's max-flow takes integers) at this scale."""
+"""Leg values become integer capacities (the max-flow takes integers) at this scale."""
 
 
-def _short_cut(graph: object, t: int, need: float) -> set[int] | None:
-    """The nodes on t's side of a minimum cut between node 0 and t, if the max-flow
-    falls short of ``need`` by more than :data:`MAXFLOW_TOL`."""
-    from scipy.sparse.csgraph import breadth_first_order, maximum_flow
+@dataclass(frozen=True)
+class FlowGraph:
+    """An LP solution's flow between nodes as integer capacities (at :data:`SCALE`),
+    node 0 the depot: a sparse graph for its islands and a max-flow for its cuts."""
 
-    flow = maximum_flow(graph, 0, t, method="dinic")
-    if flow.flow_value >= (need - MAXFLOW_TOL) * SCALE:
-        return None
-    residual = graph - flow.flow
-    residual.data = np.where(residual.data > 0, residual.data, 0)
-    residual.eliminate_zeros()
-    reach = breadth_first_order(residual, 0, directed=True, return_predecessors=False)
-    return set(range(1, graph.shape[0])) - set(reach.tolist())  # type: ignore[attr-defined]
+    sparse: Any  # scipy CSR matrix
+    flows: MaxFlow
 
+    @classmethod
+    def of(cls, cap: NDArray[np.float64]) -> FlowGraph:
+        from scipy.sparse import csr_matrix
 
-def _graph(cap: np.ndarray) -> object:
-    from scipy.sparse import csr_matrix
+        scaled = np.floor(cap * SCALE).astype(np.int64)
+        return cls(csr_matrix(scaled), MaxFlow(scaled))
 
-    return csr_matrix(np.floor(cap * SCALE).astype(np.int64))
+    @property
+    def nodes(self) -> int:
+        return int(self.sparse.shape[0])
 
+    def short_cut(self, t: int, need: float) -> set[int] | None:
+        """The nodes on t's side of a minimum cut between node 0 and t, if the max-flow
+        falls short of ``need`` by more than :data:`MAXFLOW_TOL`."""
+        if self.flows.value(0, t) >= (need - MAXFLOW_TOL) * SCALE:
+            return None
+        return set(range(1, self.nodes)) - self.flows.source_side()
 
-def _islands(graph: object) -> list[set[int]]:
-    """The node sets the solution ``graph`` links to nothing outside them (its
-    connected components without node 0, the depot). Every leg into such a set has
-    value 0, so each breaks the cuts of its tasks: a cheap first pass that spares the
-    max-flows while the LP still flies loops apart from the depot."""
-    from scipy.sparse.csgraph import connected_components
+    def islands(self) -> list[set[int]]:
+        """The node sets the solution links to nothing outside them (its connected
+        components without node 0, the depot). Every leg into such a set has value 0,
+        so each breaks the cuts of its tasks: a cheap first pass that spares the
+        max-flows while the LP still flies loops apart from the depot."""
+        from scipy.sparse.csgraph import connected_components
 
-    _, labels = connected_components(graph, directed=True, connection="weak")
-    return [set(np.flatnonzero(labels == label).tolist())
-            for label in np.unique(labels) if label != labels[DEPOT]]
+        _, labels = connected_components(self.sparse, directed=True, connection="weak")
+        return [set(np.flatnonzero(labels == label).tolist())
+                for label in np.unique(labels) if label != labels[DEPOT]]
 
 
 def node_flow(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
@@ -271,18 +278,18 @@ def node_flow(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
 def violated_sets(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
                   tol: float = FRACTIONAL_TOL) -> list[set[int]]:
     """Task sets S that the (fractional) solution ``values`` (the legs in the order of
-    ``model.A``, :func:`arc_values`) enters less than once: its islands (:func:`_islands`)
+    ``model.A``, :func:`arc_values`) enters less than once: its islands (:meth:`FlowGraph.islands`)
     if it has any, else by a max-flow from the depots to each task. Empty only if the
     solution breaks no DFJ cut (an exact separation)."""
     on = (values > tol) & (model.leg_index.head != DEPOT)
-    graph = _graph(node_flow(model, n, values, on))
-    islands = _islands(graph)
+    graph = FlowGraph.of(node_flow(model, n, values, on))
+    islands = graph.islands()
     if islands:
         return [{v - 1 for v in island} for island in islands]
     found: list[set[int]] = []
     covered: set[int] = set()
     for t in range(1, n + 1):
-        side = None if t - 1 in covered else _short_cut(graph, t, 1.0)
+        side = None if t - 1 in covered else graph.short_cut(t, 1.0)
         if side:
             found.append({v - 1 for v in side})
             covered |= found[-1]
@@ -304,9 +311,9 @@ def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData,
         cap = np.zeros((cd.size + 1, cd.size + 1))
         np.add.at(cap, (index.tail[mine], index.head[mine]), values[mine])
         inflow = cap.sum(axis=0)
-        graph = _graph(cap)
+        graph = FlowGraph.of(cap)
         heads = [(island, max(island, key=lambda v: float(inflow[v])))
-                 for island in _islands(graph)]
+                 for island in graph.islands()]
         broken = [(c, island, t) for island, t in heads if inflow[t] > MAXFLOW_TOL]
         if broken:
             found.extend(broken)
@@ -315,7 +322,7 @@ def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData,
         for t in np.argsort(-inflow).tolist():
             if t == DEPOT or inflow[t] <= 10 * tol or t in covered:
                 continue
-            side = _short_cut(graph, t, float(inflow[t]))
+            side = graph.short_cut(t, float(inflow[t]))
             if side:
                 found.append((c, side, t))
                 covered |= side
