@@ -89,6 +89,17 @@ LP_CUT_ROUNDS = 200
 
 FAILURES_TO_GIVE_UP = 3
 
+REPAIR_S = 0.5
+"""Time of PyVRP's search from an integer solution that breaks a limit
+(:meth:`ArcLoop._repair`), s (counted: :func:`mdcopt.models.pyvrp_search.pyvrp_routes`).
+Measured (edge take-off, seed 5, 60 s): the integer solutions of the branches cost
+125.83-126.01 and each was late for one or two tasks; 0.4-0.5 s from any of them
+gave 126.485, against OR-Tools' 126.701, the plan of the whole solve without it (and
+what PyVRP finds alone in 10 s)."""
+
+REPAIR_FAILURES = 3
+"""Searches in a row without a better plan after which :meth:`ArcLoop._repair` stops."""
+
 FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
 best plan's value: the bound of a plan through the LP's duals holds up to HiGHS's
@@ -176,6 +187,7 @@ class ArcLoop:
         self.battery_count = (None if ctx.shortened else
                               BatteryCountSeparator(self.model, self.data, ctx.instance,
                                                     ctx.budget))
+        self.repairs = self.repair_failures = 0  # PyVRP's searches from late solutions
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
@@ -524,7 +536,29 @@ class ArcLoop:
             self.ctx.offer(plan, "arc model")
             optimum = plan_cost_s(self.data, self.ctx.objective, plan)
             branch.bound_s, branch.closed = max(branch.bound_s, optimum), True
+        elif not any(loops):
+            self._repair(plan_of(self.ctx.instance, self.data, routes))
         self.cuts += added + self._recorded(seen)
+
+    def _repair(self, late: list[list[int]]) -> None:
+        """PyVRP's search for :data:`REPAIR_S`, from an integer solution that serves
+        every task on routes but breaks a limit (mostly a deadline), for ``avg``
+        where that solution costs less than the best plan; its plan is offered. After
+        :data:`REPAIR_FAILURES` searches in a row that find no better plan, no more."""
+        ctx = self.ctx
+        if (ctx.objective != "avg" or ctx.shortened or ctx.routes is None
+                or self.repair_failures >= REPAIR_FAILURES
+                or plan_cost_s(self.data, "avg", late) >= ctx.value_s):
+            return
+        from mdcopt.models.pyvrp_search import pyvrp_routes
+
+        routes = pyvrp_routes(ctx.instance, ctx.budget.share(REPAIR_S), initial=late,
+                              counted=True)
+        self.repairs += 1
+        if ctx.offer(routes, "PyVRP from the arc model's solution"):
+            self.repair_failures = 0
+        else:
+            self.repair_failures += 1
 
     def _recorded(self, seen: set[tuple[int, ...]]) -> int:
         """Cuts for the improving solutions HiGHS reported during the last solve; those
@@ -553,6 +587,7 @@ class ArcLoop:
                               arc_battery_count_cuts=len(self.model.battery_15c_count_cuts),
                               arc_route_time_cuts=len(self.model.route_time_cuts),
                               arc_cap_probes=self.probes,
+                              arc_repairs=self.repairs,
                               arc_time_flows=self.time_flows)
         if not all(b.closed for b in self.branches):
             return Outcome()
