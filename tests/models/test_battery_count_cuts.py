@@ -42,6 +42,16 @@ def _least_route_j(cd, tasks: frozenset[int]) -> float:
                for order in itertools.permutations(sorted(tasks)))
 
 
+def _random_set(seed: int):
+    """The separator and class of a random shared-depot instance, a random set of at
+    least two of its tasks, and the least energy of a route over exactly that set."""
+    rng, _, separator, cd = _random_case(seed)
+    tasks = frozenset(int(t) for t in cd.tasks if rng.random() < 0.7)
+    if len(tasks) < 2:
+        tasks = frozenset(int(t) for t in cd.tasks[:2])
+    return separator, cd, tasks, _least_route_j(cd, tasks)
+
+
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6))
 def test_no_single_route_exactly_when_every_order_is_over_the_battery(seed):
@@ -49,11 +59,7 @@ def test_no_single_route_exactly_when_every_order_is_over_the_battery(seed):
     # order of the set flies over the battery (with a hair of tolerance). It fails if
     # the bound left out the hover energy or the depot (too low: claims too few) or
     # took the legs' real energy for less than it is (too high: claims wrongly).
-    rng, _, separator, cd = _random_case(seed)
-    tasks = frozenset(int(t) for t in cd.tasks if rng.random() < 0.7)
-    if len(tasks) < 2:
-        tasks = frozenset(int(t) for t in cd.tasks[:2])
-    least = _least_route_j(cd, tasks)
+    separator, cd, tasks, least = _random_set(seed)
     claimed = separator.no_single_route(tasks)
     if abs(least - cd.battery_cap_j) > 1e-5 * cd.battery_cap_j:
         assert claimed == (least > cd.battery_cap_j)
@@ -67,11 +73,7 @@ def test_the_quick_tour_only_spares_the_exact_bound(seed):
     # to the exact bound) and with the exact bound replaced by one that claims every
     # set (a set the quick tour fits must never reach it), the answers stay the ones
     # of every order tried.
-    rng, _, separator, cd = _random_case(seed)
-    tasks = frozenset(int(t) for t in cd.tasks if rng.random() < 0.7)
-    if len(tasks) < 2:
-        tasks = frozenset(int(t) for t in cd.tasks[:2])
-    least = _least_route_j(cd, tasks)
+    separator, cd, tasks, least = _random_set(seed)
     if abs(least - cd.battery_cap_j) <= 1e-5 * cd.battery_cap_j:
         return
     with pytest.MonkeyPatch.context() as patch:

@@ -30,6 +30,10 @@ for the improving solutions HiGHS reported on the way
    reaches the best plan, when it has no solution, or when its optimum breaks no cut
    (then that optimum is a plan). Every model solved is a relaxation of its branch, so
    the bound is max(root bound, least bound over the branches).
+3. **Late solutions.** An integer optimum that breaks a cut without flying a loop is
+   mostly a plan late for one or two tasks of one class. For ``avg``, where it costs
+   less than the best plan, PyVRP searches from it for :data:`REPAIR_S`
+   (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4).
 
 A solve that ends with a status the loop does not expect (neither optimal, infeasible
 nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
