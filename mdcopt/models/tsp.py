@@ -91,6 +91,12 @@ def _tour(model: pyo.ConcreteModel) -> list[int]:
         prev, cur = cur, nxt
 
 
+def tour_length_m(xy: np.ndarray, order: list[int]) -> float:
+    """The length of the closed tour through ``xy`` from node 0 in ``order``, m."""
+    points = xy[[0, *order, 0]]
+    return float(np.hypot(*np.diff(points, axis=0).T).sum())
+
+
 def solve_tsp(xy: np.ndarray, budget: TimeBudget, enough_m: float = math.inf
               ) -> tuple[list[int] | None, float, bool]:
     """Shortest tour through ``xy`` from node 0, within ``budget``.
@@ -115,8 +121,7 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget, enough_m: float = math.inf
     n_nodes = len(xy)
     if n_nodes <= 3:  # one tour only (or none to make)
         tour = list(range(1, n_nodes))
-        pts = xy[[0, *tour, 0]]
-        return tour, float(np.hypot(*np.diff(pts, axis=0).T).sum()), True
+        return tour, tour_length_m(xy, tour), True
     from pyomo.contrib.appsi.base import TerminationCondition
 
     model = build_tsp_model(xy)
@@ -129,12 +134,14 @@ def solve_tsp(xy: np.ndarray, budget: TimeBudget, enough_m: float = math.inf
             return None, bound, False
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             bound = max(bound, float(res.best_objective_bound))
-        if bound >= enough_m or res.termination_condition != TerminationCondition.optimal:
-            return None, bound, False
+        if res.termination_condition != TerminationCondition.optimal:
+            return None, bound, False  # the time limit, or the stop at enough_m
         res.solution_loader.load_vars()
         comps = _components(model)
         if len(comps) == 1:
             return _tour(model), bound, True
+        if bound >= enough_m:
+            return None, bound, False
         for comp in comps:
             inside = set(comp)
             model.subtour_cuts.add(

@@ -42,6 +42,29 @@ def test_solve_tsp_stops_once_its_bound_is_enough(seed):
     assert tour is None or (optimal and bound_m == pytest.approx(shortest, rel=1e-6))
 
 
+def test_solve_tsp_with_enough_reached_at_once_solves_once(monkeypatch):
+    # A bound of 1 m is reached by the first integer solve: the loop ends there, with
+    # no tour where that solve flew subtours (some of these do), else with the tour.
+    from mdcopt.models import tsp
+
+    solves, stopped = [], 0
+    real = tsp.solve_appsi
+
+    def counted(*args, **kwargs):
+        solves.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tsp, "solve_appsi", counted)
+    for seed in range(6):
+        solves.clear()
+        xy = np.random.default_rng(seed).random((12, 2)) * 1000.0
+        tour, bound_m, optimal = solve_tsp(xy, TimeBudget(30.0), enough_m=1.0)
+        assert len(solves) == 1
+        assert bound_m >= 1.0 and (tour is None) != optimal
+        stopped += tour is None
+    assert stopped >= 1
+
+
 def test_solve_tsp_with_enough_above_the_shortest_ends_optimal():
     xy = np.random.default_rng(7).random((9, 2)) * 1000.0
     tour, bound_m, optimal = solve_tsp(xy, TimeBudget(30.0), enough_m=2 * _shortest_m(xy))

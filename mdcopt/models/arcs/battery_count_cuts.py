@@ -40,7 +40,7 @@ from mdcopt.models.arcs.cuts import into_legs, node_flow
 from mdcopt.models.arcs.model import ArcModelData
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.routing import short_tour
-from mdcopt.models.tsp import solve_tsp
+from mdcopt.models.tsp import solve_tsp, tour_length_m
 
 SERVED_THRESHOLDS = (0.99, 0.9, 0.7, 0.5)
 """Shares of a task a class must serve in the LP for the task to join its candidate set."""
@@ -157,7 +157,6 @@ class BatteryCountSeparator:
         inst = self.instance
         xy = np.vstack([inst.depot_xy[uav][None, :], inst.task_xy[order]])
         hover_j = inst.hover_power_w * float(inst.transmission_s[order].sum())
-
         per_m = float(inst.fly_energy_per_m_j[uav])
 
         def over(tour_m: float) -> bool:
@@ -165,19 +164,13 @@ class BatteryCountSeparator:
 
         # A tour that fits settles it without the exact bound, which is at most as
         # long: the same answer, for a fraction of the time.
-        if not over(_length_m(xy, short_tour(xy))):
+        if not over(tour_length_m(xy, short_tour(xy))):
             return False
         # Any bound past this length is over: the loop may stop there.
         past_m = (data.battery_cap_j / (1.0 - BOUND_RTOL) - hover_j) / per_m
         _, bound_m, _ = solve_tsp(xy, self.budget.share(TOUR_S),
                                   enough_m=math.nextafter(past_m, math.inf))
         return over(bound_m)
-
-
-def _length_m(xy: NDArray[np.float64], order: list[int]) -> float:
-    """The length of the closed tour through ``xy`` from node 0 in ``order``, m."""
-    points = xy[[0, *order, 0]]
-    return float(np.hypot(*np.diff(points, axis=0).T).sum())
 
 
 def _grow(link: NDArray[np.float64], reach_j: NDArray[np.float64], seed: int

@@ -21,8 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from collections.abc import Set as AbstractSet
-from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 from typing import Any
 
 import numpy as np
@@ -225,24 +224,21 @@ SCALE = 1_000_000
 """Leg values become integer capacities (the max-flow takes integers) at this scale."""
 
 
-@dataclass(frozen=True)
 class FlowGraph:
-    """An LP solution's flow between nodes as integer capacities (at :data:`SCALE`),
-    node 0 the depot: a sparse graph for its islands and a max-flow for its cuts."""
+    """An LP solution's flow between nodes (``cap``, node 0 the depot) as integer
+    capacities at :data:`SCALE`: its islands, and its minimum cuts by max-flow (built
+    on the first, since a solution with islands needs none)."""
 
-    sparse: Any  # scipy CSR matrix
-    flows: MaxFlow
+    def __init__(self, cap: NDArray[np.float64]):
+        self.capacity = np.floor(cap * SCALE).astype(np.int64)
 
-    @classmethod
-    def of(cls, cap: NDArray[np.float64]) -> FlowGraph:
-        from scipy.sparse import csr_matrix
-
-        scaled = np.floor(cap * SCALE).astype(np.int64)
-        return cls(csr_matrix(scaled), MaxFlow(scaled))
+    @cached_property
+    def flows(self) -> MaxFlow:
+        return MaxFlow(self.capacity)
 
     @property
     def nodes(self) -> int:
-        return int(self.sparse.shape[0])
+        return int(self.capacity.shape[0])
 
     def short_cut(self, t: int, need: float) -> set[int] | None:
         """The nodes on t's side of a minimum cut between node 0 and t, if the max-flow
@@ -256,9 +252,11 @@ class FlowGraph:
         components without node 0, the depot). Every leg into such a set has value 0,
         so each breaks the cuts of its tasks: a cheap first pass that spares the
         max-flows while the LP still flies loops apart from the depot."""
+        from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import connected_components
 
-        _, labels = connected_components(self.sparse, directed=True, connection="weak")
+        _, labels = connected_components(csr_matrix(self.capacity), directed=True,
+                                         connection="weak")
         return [set(np.flatnonzero(labels == label).tolist())
                 for label in np.unique(labels) if label != labels[DEPOT]]
 
@@ -278,11 +276,11 @@ def node_flow(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
 def violated_sets(model: pyo.ConcreteModel, n: int, values: NDArray[np.float64],
                   tol: float = FRACTIONAL_TOL) -> list[set[int]]:
     """Task sets S that the (fractional) solution ``values`` (the legs in the order of
-    ``model.A``, :func:`arc_values`) enters less than once: its islands (:meth:`FlowGraph.islands`)
-    if it has any, else by a max-flow from the depots to each task. Empty only if the
-    solution breaks no DFJ cut (an exact separation)."""
+    ``model.A``, :func:`arc_values`) enters less than once: its islands
+    (:meth:`FlowGraph.islands`) if it has any, else by a max-flow from the depots to
+    each task. Empty only if the solution breaks no DFJ cut (an exact separation)."""
     on = (values > tol) & (model.leg_index.head != DEPOT)
-    graph = FlowGraph.of(node_flow(model, n, values, on))
+    graph = FlowGraph(node_flow(model, n, values, on))
     islands = graph.islands()
     if islands:
         return [{v - 1 for v in island} for island in islands]
@@ -311,7 +309,7 @@ def violated_class_sets(model: pyo.ConcreteModel, data: ArcModelData,
         cap = np.zeros((cd.size + 1, cd.size + 1))
         np.add.at(cap, (index.tail[mine], index.head[mine]), values[mine])
         inflow = cap.sum(axis=0)
-        graph = FlowGraph.of(cap)
+        graph = FlowGraph(cap)
         heads = [(island, max(island, key=lambda v: float(inflow[v])))
                  for island in graph.islands()]
         broken = [(c, island, t) for island, t in heads if inflow[t] > MAXFLOW_TOL]
