@@ -15,7 +15,8 @@ Usage: python benchmarks/exact.py [--only tsplib|paper] [--limit-20 S] [--limit-
   corners / edge; distribution random / uniform / clustered).
 * ``--cells``: per cell over seeds, the proven count, median and maximum time and the
   worst gap (the nine distinct cells: the seven above and 2 and 3 UAVs from the centre;
-  ``--tasks``, ``--uavs``, ``--deadline-slack``, ``--battery-margin`` change them all).
+  ``--tasks``, ``--uavs``, ``--deadline-slack``, ``--battery-margin`` change them all),
+  after a line ``# options: ...`` with those options, for ``check_optima.py``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ import dataclasses
 import statistics
 import time
 from pathlib import Path
+
+from check_optima import options_line
 
 from mdcopt.experiments.families import CELLS, Cell
 from mdcopt.formats import read_instance_file
@@ -80,6 +83,10 @@ def cell_config(cell: Cell, args: argparse.Namespace):
 def run_cells(args: argparse.Namespace) -> None:
     chosen = cells_of(args.cells)
     seeds = seeds_of(args.seeds)
+    # Read by check_optima.py, which compares runs of the same scenarios only.
+    print(options_line(objective=args.objective, tasks=args.tasks, uavs=args.uavs,
+                       deadline_slack=args.deadline_slack, battery_margin=args.battery_margin,
+                       time_limit_s=args.time_limit))
     print(f"{'cell':<32} {'proven':>8} {'median s':>9} {'max s':>8} {'worst gap':>10}",
           flush=True)
     for cell in chosen:
