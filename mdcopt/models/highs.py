@@ -20,14 +20,26 @@ from mdcopt.models.budget import TimeBudget
 HIGHS = "appsi_highs"
 """The default solver: HiGHS through Pyomo's persistent appsi interface."""
 
-HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": 1e-9,
+MIP_FEASIBILITY_TOL = 1e-7
+"""HiGHS's ``mip_feasibility_tolerance`` (its default 1e-6). At 1e-9, which mdcopt
+used before, HiGHS 1.16's MIP search pruned the optimum of two arc models whose rows
+held it, and the solve reported a worse plan optimal: centre with 3 UAVs, seed 23
+(code of 727a1f9 to 8f7009d: 166.492937, the optimum 165.984872) and the late-class
+time flows' prototype on centre seed 23 (125.683354, the optimum 125.308973). Each
+plan met every row of the model as the solve left it. At 1e-7 (or 1e-6) both prove
+the optimum; the primal feasibility tolerance changed nothing (``paper/exact.md``,
+section 4). A solution HiGHS accepts within it is never taken as it is: the loops
+read the legs rounded, and the evaluator scores every plan."""
+
+HIGHS_EXACT_OPTIONS = {"mip_abs_gap": 0.0, "mip_feasibility_tolerance": MIP_FEASIBILITY_TOL,
                        "primal_feasibility_tolerance": 1e-9, "mip_heuristic_run_rens": False}
-"""HiGHS's defaults stop at an absolute gap of 1e-6 and let a continuous makespan
-undercut the real one by its 1e-6 feasibility tolerance; optimality claims need less.
-RENS is off: in HiGHS 1.16 the presolve of its sub-MIP (``strengthenInequalities``)
-does not look at the time limit, and on an n = 50 arc model with its cuts
-(``benchmarks/exact.py``, hover 10-30 seed 10) one integer solve ran past 5 minutes
-against a 60 s limit; without RENS the same solve stops at the limit. The plans come
+"""HiGHS's defaults stop at an absolute gap of 1e-6; the final integer solves use no
+gap. The MIP's feasibility tolerance is :data:`MIP_FEASIBILITY_TOL`, not tighter: at
+1e-9 HiGHS 1.16's search proved wrong optima on the arc model (there). RENS is off:
+in HiGHS 1.16 the presolve of its sub-MIP (``strengthenInequalities``) does not look
+at the time limit, and on an n = 50 arc model with its cuts (``benchmarks/exact.py``,
+hover 10-30 seed 10) one integer solve ran past 5 minutes against a 60 s limit;
+without RENS the same solve stops at the limit. The plans come
 from OR-Tools and the cut loops; RENS is one of HiGHS's own heuristics."""
 
 
@@ -35,7 +47,8 @@ INTERRUPT_CALLBACKS = ("cbMipInterrupt", "cbSimplexInterrupt", "cbIpmInterrupt")
 
 
 def exact_highs() -> Any:
-    """A persistent HiGHS solver with zero gaps and 1e-9 tolerances; solutions are
+    """A persistent HiGHS solver with zero gaps, the primal tolerance 1e-9 and the MIP
+    feasibility tolerance :data:`MIP_FEASIBILITY_TOL`; solutions are
     loaded by the caller (``load_solution`` is off)."""
     from pyomo.contrib.appsi.solvers import Highs
 
