@@ -22,6 +22,7 @@ from mdcopt.models.arcs.cuts import (
     EnergySeparator,
     _late_tail,
     energy_cut,
+    first_late,
     route_cuts,
     violated_class_sets,
     violated_sets,
@@ -39,6 +40,7 @@ from mdcopt.models.arcs.model import (
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
+from mdcopt.models.exact import solve_exact
 from mdcopt.models.highs import (
     BoundStop,
     ImprovingSolutions,
@@ -468,9 +470,8 @@ def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
     assert all(b.bound_s == loop.root_bound for b in loop.branches)
 
 
-def _carry_times(model, data, c, routes):
+def _carry_times(blk, model, c, routes):
     """Give the time flows the values the routes determine (completion at each head)."""
-    blk = model.deadline_15d_flows
     for var in blk.finish_s.values():
         var.set_value(0)
     for route in routes:
@@ -480,8 +481,7 @@ def _carry_times(model, data, c, routes):
             blk.finish_s[c, a, b].set_value(t)
 
 
-def _flows_hold(model) -> bool:
-    blk = model.deadline_15d_flows
+def _flows_hold(blk) -> bool:
     for con in blk.component_data_objects(pyo.Constraint, active=True):
         body = pyo.value(con.body)
         if con.has_lb() and body < pyo.value(con.lower) - 1e-6:
@@ -492,21 +492,23 @@ def _flows_hold(model) -> bool:
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 10**6))
-def test_time_flows_hold_exactly_for_routes_within_the_deadlines(seed):
-    # The flows must keep every route that meets its deadlines and no route that
-    # misses one: random routes (late or not), the times they determine.
+@given(seed=st.integers(0, 10**6), alone=st.booleans())
+def test_time_flows_hold_exactly_for_routes_within_the_deadlines(seed, alone):
+    # The flows (of every class, or of class 0 alone) must keep every route that meets
+    # its deadlines and no route that misses one: random routes (late or not), the
+    # times they determine.
     rng, model, data = _random_shared_model(seed)
-    add_time_flows(model, data)
+    blk = add_time_flows(model, data, classes=[0] if alone else None)
     cd = data.datas[0]
     order = (rng.permutation(cd.size) + 1).tolist()
     cuts = sorted(rng.choice(np.arange(1, cd.size), size=int(rng.integers(0, cd.size)),
                              replace=False).tolist()) if cd.size > 1 else []
     routes = [order[i:j] for i, j in itertools.pairwise([0, *cuts, cd.size]) if order[i:j]]
     _fly(model, data, 0, routes)
-    _carry_times(model, data, 0, routes)
+    _carry_times(blk, model, 0, routes)
     on_time = all(_on_time(cd, r) for r in routes)
-    assert _flows_hold(model) == on_time
+    assert _flows_hold(blk) == on_time
+    assert (first_late(cd, routes[0]) is None) == _on_time(cd, routes[0])
 
 
 def _on_time(cd, route):
@@ -597,6 +599,44 @@ def test_arc_model_with_time_flows_matches_exhaustive_search(seed, objective, mo
     monkeypatch.setattr(driver_module, "TIME_FLOW_GAP_SHARE", 0.0)
     _check(shared_depot(seed), objective)
     _check(tiny(seed, n_max=6), objective)
+
+
+@pytest.mark.parametrize("objective", ["avg", "makespan"])
+def test_arc_model_with_late_classes_flowed_matches_exhaustive_search(objective, monkeypatch):
+    # A class's flows added at its first late integer optimum: the optimum must not move,
+    # and the flows must have been added somewhere, or the test shows nothing.
+    monkeypatch.setattr(driver_module, "LATE_SOLUTIONS", 1)
+    flowed = 0
+    for instance in [*map(shared_depot, range(8)), *(tiny(s, n_max=6) for s in range(6))]:
+        truth = brute_force(instance, objective)
+        result = solve_exact(instance, objective, time_limit_s=60, model="arcs")
+        if truth is None:
+            assert result.status in ("infeasible", "no_solution")
+            continue
+        assert result.status == "optimal", result.message
+        assert result.objective_s == pytest.approx(truth[0], rel=1e-9)
+        flowed += bool(result.extra["exact"].get("arc_flowed_classes"))
+    assert flowed >= 1
+
+
+def test_a_class_gets_time_flows_after_late_optima_and_not_before():
+    instance = shared_depot(1)
+    ctx = SolveContext.create(instance, "avg", 30.0)
+    loop = driver_module.ArcLoop(ctx)
+    cd = loop.data.datas[0]
+    late = next(r for r in itertools.permutations(range(1, cd.size + 1))
+                if first_late(cd, list(r)) is not None)
+    on_time = [[b] for b in range(1, cd.size + 1)]
+    assert all(first_late(cd, r) is None for r in on_time)
+    loop._flow_late_classes([on_time])
+    assert loop.late == [0] and loop.flowed == []
+    for seen in range(1, driver_module.LATE_SOLUTIONS + 1):
+        assert loop.model.component("deadline_15d_flows_0") is None
+        loop._flow_late_classes([[list(late)]])
+        assert loop.late == [seen]
+    assert loop.flowed == [0] and loop.model.component("deadline_15d_flows_0") is not None
+    loop._flow_late_classes([[list(late)]])  # once only
+    assert loop.late == [driver_module.LATE_SOLUTIONS]
 
 
 @pytest.mark.parametrize("gate", [True, False])

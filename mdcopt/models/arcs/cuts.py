@@ -101,6 +101,17 @@ def _late_tail(data: ClassData, path: list[int]) -> list[int] | None:
     return None
 
 
+def first_late(data: ClassData, nodes: list[int]) -> int | None:
+    """The position in a route (class nodes from the depot) of its first task that
+    misses its deadline; None if the route meets them all."""
+    t = 0.0
+    for q, (a, b) in enumerate(_route_arcs(nodes)):
+        t += leg_s(data, a, b)
+        if t > data.finish_cap_s[b - 1]:
+            return q
+    return None
+
+
 def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
     """Add the cuts a route of class c breaks; returns how many were added.
 
@@ -115,22 +126,19 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
     """
     cd = data.datas[c]
     added = 0
-    t = 0.0
-    for q, (a, b) in enumerate(_route_arcs(nodes)):
-        t += leg_s(cd, a, b)
-        if t > cd.finish_cap_s[b - 1]:
-            path = nodes[:q + 1]
-            # The first leg only out of the depot: a class of several UAVs may leave
-            # the depot towards several of P's tasks.
-            legs = [(c, DEPOT, path[0]), *_forward_legs(model, c, path)]
-            model.deadline_15d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
+    q = first_late(cd, nodes)
+    if q is not None:
+        path = nodes[:q + 1]
+        # The first leg only out of the depot: a class of several UAVs may leave the
+        # depot towards several of P's tasks.
+        legs = [(c, DEPOT, path[0]), *_forward_legs(model, c, path)]
+        model.deadline_15d_cuts.add(sum(model.x[arc] for arc in legs) <= q)
+        added += 1
+        tail = _late_tail(cd, path)
+        if tail is not None:
+            model.deadline_15d_cuts.add(
+                sum(model.x[arc] for arc in _forward_legs(model, c, tail)) <= len(tail) - 2)
             added += 1
-            tail = _late_tail(cd, path)
-            if tail is not None:
-                model.deadline_15d_cuts.add(
-                    sum(model.x[arc] for arc in _forward_legs(model, c, tail)) <= len(tail) - 2)
-                added += 1
-            break
     if cd.powered and route_energy_j(cd, [b - 1 for b in nodes]) > cd.battery_cap_j:
         energy_cut(model, data, c, set(nodes))
         added += 1

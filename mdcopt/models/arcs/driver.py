@@ -33,7 +33,9 @@ for the improving solutions HiGHS reported on the way
 3. **Late solutions.** An integer optimum that breaks a cut without flying a loop is
    mostly a plan late for one or two tasks of one class. For ``avg``, where it costs
    less than the best plan, PyVRP searches from it for :data:`REPAIR_S`
-   (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4).
+   (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4). A class late in
+   :data:`LATE_SOLUTIONS` integer optima gets its deadlines as time flows, for it alone
+   (:meth:`ArcLoop._flow_late_classes`).
 
 A solve that ends with a status the loop does not expect (neither optimal, infeasible
 nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
@@ -58,6 +60,7 @@ from mdcopt.models.arcs.cuts import (
     EnergySeparator,
     class_cut,
     cut_into,
+    first_late,
     recorded_solution,
     solution_cuts,
     violated_class_sets,
@@ -103,6 +106,12 @@ what PyVRP finds alone in 10 s)."""
 
 REPAIR_FAILURES = 3
 """Searches in a row without a better plan after which :meth:`ArcLoop._repair` stops."""
+
+LATE_SOLUTIONS = 2
+"""Integer optima late for a class after which that class's deadlines go into the
+model as time flows (:meth:`ArcLoop._flow_late_classes`). Measured (edge take-off,
+seed 5, 60 s): each round's optimum was late on the same UAV in another order, and
+each deadline cut forbids one order; the bound rose by 0.03-0.05 a round."""
 
 FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
@@ -192,6 +201,8 @@ class ArcLoop:
                               BatteryCountSeparator(self.model, self.data, ctx.instance,
                                                     ctx.budget))
         self.repairs = self.repair_failures = 0  # PyVRP's searches from late solutions
+        self.late = [0] * len(self.data.datas)  # integer optima late, per class
+        self.flowed: list[int] = []  # classes whose deadlines are time flows since
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
@@ -542,7 +553,25 @@ class ArcLoop:
             branch.bound_s, branch.closed = max(branch.bound_s, optimum), True
         elif not any(loops):
             self._repair(plan_of(self.ctx.instance, self.data, routes))
+        if added:
+            self._flow_late_classes(routes)
         self.cuts += added + self._recorded(seen)
+
+    def _flow_late_classes(self, routes: list[list[list[int]]]) -> None:
+        """A class with a late route in :data:`LATE_SOLUTIONS` integer optima gets its
+        deadlines as time flows (:func:`add_time_flows` on it alone): from then on no
+        solution is late in it, instead of one order at a time cut off. The root's
+        flows of every class make them needless."""
+        if self.time_flows:
+            return
+        for c, class_routes in enumerate(routes):
+            cd = self.data.datas[c]
+            if c in self.flowed or not any(first_late(cd, r) is not None for r in class_routes):
+                continue
+            self.late[c] += 1
+            if self.late[c] >= LATE_SOLUTIONS:
+                add_time_flows(self.model, self.data, classes=[c])
+                self.flowed.append(c)
 
     def _repair(self, late: list[list[int]]) -> None:
         """PyVRP's search for :data:`REPAIR_S`, from an integer solution that serves
@@ -592,7 +621,8 @@ class ArcLoop:
                               arc_route_time_cuts=len(self.model.route_time_cuts),
                               arc_cap_probes=self.probes,
                               arc_repairs=self.repairs,
-                              arc_time_flows=self.time_flows)
+                              arc_time_flows=self.time_flows,
+                              arc_flowed_classes=list(self.flowed))
         if not all(b.closed for b in self.branches):
             return Outcome()
         if self.ctx.routes is None:

@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -416,25 +417,35 @@ def _time_windows(model: pyo.ConcreteModel, data: ArcModelData
     return earliest, latest
 
 
-def add_time_flows(model: pyo.ConcreteModel, data: ArcModelData) -> pyo.Block:
-    """Deadlines (15d) as Gavish-Graves time flows, in the block ``deadline_15d_flows``:
+def add_time_flows(model: pyo.ConcreteModel, data: ArcModelData,
+                   classes: Collection[int] | None = None) -> pyo.Block:
+    """Deadlines (15d) as Gavish-Graves time flows, of every class in the block
+    ``deadline_15d_flows``, or of ``classes`` alone in ``deadline_15d_flows_<c>...``:
     ``finish_s`` on every leg is the completion time at its head when the leg is flown
     (0 otherwise), carried by a balance at each task and kept within the head's
-    deadline, so that no integer solution is late or holds a loop. Worth it only
-    where deadlines bind (``paper/exact.md``, section 4); delete the block to drop it."""
+    deadline, so that no integer solution is late or holds a loop in those classes.
+    Worth it only where deadlines bind (``paper/exact.md``, section 4); delete the
+    block to drop it."""
     earliest, latest = _time_windows(model, data)
-    blk = model.deadline_15d_flows = pyo.Block(doc="deadlines (15d) as time flows")
-    blk.earliest_s = pyo.Param(list(earliest), initialize=earliest,
+    chosen = range(len(data.datas)) if classes is None else sorted(classes)
+    name = "deadline_15d_flows" + ("" if classes is None else
+                                   "".join(f"_{c}" for c in chosen))
+    arcs = [arc for arc in model.A if arc[0] in chosen]
+    nodes = [key for key in model.into if key[0] in chosen]
+    windows = [key for key in earliest if key[0] in chosen]
+    blk = pyo.Block(doc="deadlines (15d) as time flows")
+    model.add_component(name, blk)
+    blk.earliest_s = pyo.Param(windows, initialize={k: earliest[k] for k in windows},
                                doc="earliest completion at a node, s")
-    blk.latest_s = pyo.Param(list(latest), initialize=latest,
+    blk.latest_s = pyo.Param(windows, initialize={k: latest[k] for k in windows},
                              doc="latest completion at a node (its deadline), s")
-    blk.finish_s = pyo.Var(model.A, domain=pyo.NonNegativeReals,
+    blk.finish_s = pyo.Var(arcs, domain=pyo.NonNegativeReals,
                            doc="completion time at the leg's head if flown, else 0, s")
-    blk.start = pyo.Constraint(model.A, rule=time_start_rule, doc="first leg: its own time, s")
-    blk.balance = pyo.Constraint(list(model.into), rule=time_balance_rule,
+    blk.start = pyo.Constraint(arcs, rule=time_start_rule, doc="first leg: its own time, s")
+    blk.balance = pyo.Constraint(nodes, rule=time_balance_rule,
                                  doc="time out = time in + legs out, s")
-    blk.earliest = pyo.Constraint(model.A, rule=time_earliest_rule,
+    blk.earliest = pyo.Constraint(arcs, rule=time_earliest_rule,
                                   doc="time carried >= earliest completion, s")
-    blk.latest = pyo.Constraint(model.A, rule=time_latest_rule,
+    blk.latest = pyo.Constraint(arcs, rule=time_latest_rule,
                                 doc="time carried <= latest completion (deadline), s")
     return blk
