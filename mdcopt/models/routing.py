@@ -298,6 +298,11 @@ class MaxFlow:
         tails, heads = np.nonzero(capacity > 0)
         if len(tails):
             self._flow.add_arcs_with_capacity(tails, heads, capacity[tails, heads])
+        if len(capacity) > 1:
+            # OR-Tools' graph holds the nodes up to the largest one an arc touches: with
+            # a sink beyond it, its solve did not run and its cut was the source alone
+            # (found by the property test). An arc of no capacity makes every node one.
+            self._flow.add_arc_with_capacity(0, len(capacity) - 1, 0)
 
     def value(self, source: int, sink: int) -> int:
         """The maximum flow from ``source`` to ``sink`` (0 if no arc touches them)."""
@@ -313,8 +318,7 @@ class MaxFlow:
         """After :meth:`value`: the nodes the source reaches in the residual graph of
         that maximum flow (the source side of the minimum cut nearest the source, the
         same for every maximum flow)."""
-        # A source no arc touches is no node of OR-Tools' graph: it reaches itself.
-        return {self._source, *(int(v) for v in self._flow.get_source_side_min_cut())}
+        return {int(v) for v in self._flow.get_source_side_min_cut()}
 
 
 TOUR_SCALE = 1000.0

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from mdcopt.evaluator import evaluate
@@ -147,6 +147,7 @@ def test_counted_searches_count_only_where_no_task_is_droppable(monkeypatch):
 
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10**6), nodes=st.integers(2, 12), density=st.floats(0.1, 0.9))
+@example(seed=136560, nodes=12, density=0.125)  # node 11 touches no arc (found here)
 def test_max_flow_matches_scipy_and_its_cut(seed, nodes, density):
     # OR-Tools' max-flow against scipy's, and its source side against the nodes the
     # source reaches in scipy's residual graph (the same set for every maximum flow).
