@@ -40,7 +40,6 @@ from mdcopt.models.arcs.model import (
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import route_cost_s, route_energy_j
 from mdcopt.models.context import SolveContext
-from mdcopt.models.exact import solve_exact
 from mdcopt.models.highs import (
     BoundStop,
     ImprovingSolutions,
@@ -608,14 +607,8 @@ def test_arc_model_with_late_classes_flowed_matches_exhaustive_search(objective,
     monkeypatch.setattr(driver_module, "LATE_SOLUTIONS", 1)
     flowed = 0
     for instance in [*map(shared_depot, range(8)), *(tiny(s, n_max=6) for s in range(6))]:
-        truth = brute_force(instance, objective)
-        result = solve_exact(instance, objective, time_limit_s=60, model="arcs")
-        if truth is None:
-            assert result.status in ("infeasible", "no_solution")
-            continue
-        assert result.status == "optimal", result.message
-        assert result.objective_s == pytest.approx(truth[0], rel=1e-9)
-        flowed += bool(result.extra["exact"].get("arc_flowed_classes"))
+        result = check_against_brute_force(instance, objective, model="arcs")
+        flowed += bool(result.extra.get("exact", {}).get("arc_flowed_classes"))
     assert flowed >= 1
 
 

@@ -17,6 +17,7 @@ from mdcopt.heuristics.cd_mdc_ta import solve_cd_mdc_ta
 from mdcopt.heuristics.sc_mdc_ta import solve_sc_mdc_ta
 from mdcopt.instance import Instance, Task, Uav
 from mdcopt.models.exact import solve_exact
+from mdcopt.result import Result
 
 from ..conftest import make_instance
 from .brute_force import brute_force
@@ -49,17 +50,19 @@ def test_exact_matches_exhaustive_search(seed, objective):
     check_against_brute_force(tiny(seed, n_max=7 if seed < 2 else 6), objective)
 
 
-def check_against_brute_force(instance: Instance, objective: str, **options) -> None:
-    """The exact solver proves the exhaustive search's optimum (or finds no plan)."""
+def check_against_brute_force(instance: Instance, objective: str, **options) -> Result:
+    """The exact solver proves the exhaustive search's optimum (or finds no plan);
+    returns its result."""
     truth = brute_force(instance, objective)
     result = solve_exact(instance, objective, time_limit_s=60, **options)
     if truth is None:
         assert result.status in ("infeasible", "no_solution"), result.message
-        return
+        return result
     assert result.status == "optimal", (result.message, result.extra)
     assert result.objective_s == pytest.approx(truth[0], rel=1e-9)
     assert result.bound_s <= result.objective_s
     assert result.violations == [] and result.unserved == []
+    return result
 
 
 def test_tiny_instances_exercise_every_constraint():

@@ -202,7 +202,7 @@ class ArcLoop:
                                                     ctx.budget))
         self.repairs = self.repair_failures = 0  # PyVRP's searches from late solutions
         self.late = [0] * len(self.data.datas)  # integer optima late, per class
-        self.flowed: list[int] = []  # classes whose deadlines are time flows since
+        self.flowed: list[int] = []  # classes given time flows of their own, in order
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
