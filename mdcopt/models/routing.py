@@ -294,7 +294,6 @@ class MaxFlow:
 
     def __init__(self, capacity: NDArray[np.int64]):
         self._flow = max_flow.SimpleMaxFlow()
-        self._source = -1
         tails, heads = np.nonzero(capacity > 0)
         if len(tails):
             self._flow.add_arcs_with_capacity(tails, heads, capacity[tails, heads])
@@ -311,7 +310,6 @@ class MaxFlow:
         status = self._flow.solve(source, sink)
         if status != max_flow.SimpleMaxFlow.OPTIMAL:
             raise RuntimeError(f"OR-Tools max-flow ended with status {status}")
-        self._source = source
         return int(self._flow.optimal_flow())
 
     def source_side(self) -> set[int]:
