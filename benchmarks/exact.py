@@ -69,8 +69,12 @@ def cells_of(text: str) -> list[Cell]:
 
 
 def seeds_of(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
+    """Seeds of ``"0-29"``, ``"5"`` or a comma list of both, ``"0,4,10-12"``, in that order."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        seeds.extend(range(int(lo), int(hi or lo) + 1))
+    return seeds
 
 
 def cell_config(cell: Cell, args: argparse.Namespace):
