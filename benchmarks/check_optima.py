@@ -11,15 +11,19 @@ different scenario options (``--objective``, ``--tasks``, ``--uavs``,
 ``--deadline-slack``, ``--battery-margin``) are compared only among themselves: each
 scenario line takes the options of the last options line before it in its file
 (``# options: ...``, which ``exact.py --cells`` prints first, so that outputs can be
-joined); lines with none before them take ``--assume`` (for files written before
-that line was printed), or are skipped and counted. Prints each conflict,
-then a count; exits 1 if there is one.
+joined), or of a call's options on a comment line of their own (``# --cells "..."
+--seeds 0 --time-limit 600 --objective makespan``, the marker of each call in files
+that join several; the options ``exact.py`` defaults to where not given); lines with
+none before them take ``--assume`` (for files written before that line was printed),
+or are skipped and counted. Prints each conflict, then a count; exits 1 if there is
+one.
 """
 
 from __future__ import annotations
 
 import argparse
 import re
+import shlex
 import sys
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -29,6 +33,7 @@ SCENARIO_LINE = re.compile(
     r"^\s+(?P<label>.+?) s(?P<seed>\d+)\s+(?P<status>optimal|feasible)\s+"
     r"obj\s+(?P<obj>[-\d.e+]+)\s+bound\s+(?P<bound>[-\d.e+]+|-)")
 OPTIONS_PREFIX = "# options:"
+CALL_PREFIX = "# --"
 OPTIONS = ("objective", "tasks", "uavs", "deadline_slack", "battery_margin")
 RTOL = 1e-6
 """Relative tolerance of a conflict: the files print values to 6 decimals."""
@@ -45,10 +50,30 @@ def options_of(line: str) -> tuple[str, ...] | None:
     """The scenario options of an options line (``# options: objective=avg tasks=50
     ...``, as ``exact.py --cells`` prints it first), without the time limit; None for
     any other line."""
+    if line.startswith(CALL_PREFIX):
+        # What follows a call's options on its line is prose: "--uavs 8:", "0.1-0.4, seed 0".
+        return call_options(re.split(r":|, ", line[len("# "):])[0])
     if not line.startswith(OPTIONS_PREFIX):
         return None
     pairs = dict(item.split("=", 1) for item in line[len(OPTIONS_PREFIX):].split())
     return tuple(f"{name}={pairs.get(name, '-')}" for name in OPTIONS)
+
+
+def call_options(text: str) -> tuple[str, ...] | None:
+    """The scenario options of ``exact.py``'s command-line options (``--cells "..."
+    --seeds 0 --objective makespan``), with its defaults where not given; None where
+    the text does not parse as them."""
+    parser = argparse.ArgumentParser(add_help=False, exit_on_error=False)
+    parser.add_argument("--objective", choices=("avg", "makespan"), default="avg")
+    parser.add_argument("--tasks", type=int, default=50)
+    parser.add_argument("--uavs", type=int)
+    parser.add_argument("--deadline-slack")
+    parser.add_argument("--battery-margin", type=float)
+    try:
+        args, _ = parser.parse_known_args(shlex.split(text))
+    except (ValueError, argparse.ArgumentError):
+        return None
+    return options_of(options_line(**{name: getattr(args, name) for name in OPTIONS}))
 
 
 @dataclass
@@ -67,13 +92,15 @@ class Scenario:
 def read_runs(paths: list[Path], assume: tuple[str, ...] | None = None
               ) -> tuple[dict[tuple, Scenario], int]:
     """Scenarios keyed by (options, label, seed), and the count of scenario lines
-    skipped for want of an options line before them (or ``assume``)."""
+    skipped for want of an options line before them (or ``assume``), or after one
+    that does not parse."""
     scenarios: dict[tuple, Scenario] = defaultdict(Scenario)
     skipped = 0
     for path in paths:
         options = assume
         for line in path.read_text().splitlines():
-            options = options_of(line) or options
+            if line.startswith((OPTIONS_PREFIX, CALL_PREFIX)):
+                options = options_of(line)  # None: the lines after it are skipped
             match = SCENARIO_LINE.match(line)
             if match is None:
                 continue

@@ -69,3 +69,35 @@ def test_the_options_line_reads_back_without_the_time_limit(check):
     assert check.options_of(line) == ("objective=makespan", "tasks=100", "uavs=8",
                                       "deadline_slack=-", "battery_margin=1.02")
     assert check.options_of("cell  proven") is None
+
+
+def test_a_calls_comment_line_gives_the_options_of_the_lines_after_it(check, tmp_path, capsys):
+    # Files that join several calls mark each with its options; exact.py's defaults
+    # fill in the rest, so the mean's run and the makespan's are not compared.
+    lines = ['# --cells "0-5 edge random m4" --seeds 0 --time-limit 600 --objective makespan',
+             _line(0, "optimal", 166.0, 166.0),
+             '# --cells "0-5 edge random m4" --seeds 0 --time-limit 600',
+             _line(0, "feasible", 120.0, 119.0)]
+    a = _run_file(tmp_path, "a.txt", "# a header", lines)
+    b = _run_file(tmp_path, "b.txt", check.options_line(objective="avg", tasks=50),
+                  [_line(0, "optimal", 119.5, 119.5)])
+    assert check.main([str(a), str(b)]) == 0
+    assert "2 scenarios, 0 conflicts" in capsys.readouterr().out
+    c = _run_file(tmp_path, "c.txt", "# --battery-margin 1.02 --tasks 100",
+                  [_line(0, "optimal", 150.0, 150.0)])
+    assert check.options_of("# --battery-margin 1.02 --tasks 100") == (
+        "objective=avg", "tasks=100", "uavs=-", "deadline_slack=-", "battery_margin=1.02")
+    assert check.main([str(a), str(b), str(c)]) == 0
+    assert check.options_of("# --tasks 100 --uavs 8:") == check.options_of("# --tasks 100 --uavs 8")
+    assert check.options_of("# --deadline-slack 0.1-0.4, seed 0") == check.options_of(
+        "# --deadline-slack 0.1-0.4")
+    assert check.options_of("# --tasks many") is None
+    assert check.options_of('# --cells "unclosed') is None
+
+
+def test_lines_after_a_call_line_that_does_not_parse_are_skipped(check, tmp_path, capsys):
+    lines = ["# --tasks 100", _line(0, "optimal", 190.0, 190.0),
+             "# --tasks 100 --uavs many", _line(0, "optimal", 95.0, 95.0)]
+    a = _run_file(tmp_path, "a.txt", "# a header", lines)
+    assert check.main([str(a)]) == 0
+    assert "skipped 1 scenario lines" in capsys.readouterr().out
