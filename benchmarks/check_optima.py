@@ -48,8 +48,9 @@ def options_line(**options: object) -> str:
 
 def options_of(line: str) -> tuple[str, ...] | None:
     """The scenario options of an options line (``# options: objective=avg tasks=50
-    ...``, as ``exact.py --cells`` prints it first), without the time limit; None for
-    any other line."""
+    ...``, as ``exact.py --cells`` prints it first), without the time limit, or of a
+    call line (``# --cells ...``, :func:`call_options`); None for any other line, and
+    for a call line that does not parse."""
     if line.startswith(CALL_PREFIX):
         # What follows a call's options on its line is prose: "--uavs 8:", "0.1-0.4, seed 0".
         return call_options(re.split(r":|, ", line[len("# "):])[0])
