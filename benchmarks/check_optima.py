@@ -60,16 +60,22 @@ def options_of(line: str) -> tuple[str, ...] | None:
     return tuple(f"{name}={pairs.get(name, '-')}" for name in OPTIONS)
 
 
+def add_scenario_options(parser: argparse.ArgumentParser) -> None:
+    """``exact.py``'s scenario options (:data:`OPTIONS`), with its defaults: declared
+    here once, for its command line and for :func:`call_options`."""
+    parser.add_argument("--objective", choices=("avg", "makespan"), default="avg")
+    parser.add_argument("--tasks", type=int, default=50)
+    parser.add_argument("--uavs", type=int, default=None)
+    parser.add_argument("--deadline-slack", default=None)
+    parser.add_argument("--battery-margin", type=float, default=None)
+
+
 def call_options(text: str) -> tuple[str, ...] | None:
     """The scenario options of ``exact.py``'s command-line options (``--cells "..."
     --seeds 0 --objective makespan``), with its defaults where not given; None where
     the text does not parse as them."""
     parser = argparse.ArgumentParser(add_help=False, exit_on_error=False)
-    parser.add_argument("--objective", choices=("avg", "makespan"), default="avg")
-    parser.add_argument("--tasks", type=int, default=50)
-    parser.add_argument("--uavs", type=int)
-    parser.add_argument("--deadline-slack")
-    parser.add_argument("--battery-margin", type=float)
+    add_scenario_options(parser)
     try:
         args, _ = parser.parse_known_args(shlex.split(text))
     except (ValueError, argparse.ArgumentError):

@@ -27,7 +27,7 @@ import statistics
 import time
 from pathlib import Path
 
-from check_optima import options_line
+from check_optima import add_scenario_options, options_line
 
 from mdcopt.experiments.families import CELLS, Cell
 from mdcopt.formats import read_instance_file
@@ -113,16 +113,12 @@ def main() -> None:
     parser.add_argument("--only", choices=("tsplib", "paper"))
     parser.add_argument("--limit-20", type=float, default=60.0)
     parser.add_argument("--limit-50", type=float, default=600.0)
-    parser.add_argument("--objective", choices=("avg", "makespan"), default="avg")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sizes", default="20,50")
     parser.add_argument("--cells", help="all, paper, or cell labels as printed")
     parser.add_argument("--seeds", default="0-29")
     parser.add_argument("--time-limit", type=float, default=60.0)
-    parser.add_argument("--tasks", type=int, default=50)
-    parser.add_argument("--uavs", type=int, default=None)
-    parser.add_argument("--deadline-slack", default=None)
-    parser.add_argument("--battery-margin", type=float, default=None)
+    add_scenario_options(parser)
     parser.add_argument("--verbose", action="store_true", help="one line per scenario")
     args = parser.parse_args()
     if args.cells:

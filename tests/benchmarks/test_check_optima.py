@@ -2,23 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
-import pytest
-
-SCRIPT = Path(__file__).parents[2] / "benchmarks" / "check_optima.py"
-
-
-@pytest.fixture(scope="module")
-def check():
-    spec = importlib.util.spec_from_file_location("check_optima", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["check_optima"] = module
-    spec.loader.exec_module(module)
-    return module
-
 
 def _run_file(tmp_path, name, options, lines):
     text = "\n".join([options, "cell  proven  median s  max s  worst gap", *lines, ""])
