@@ -45,9 +45,11 @@ from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns
 
-GRID = (6000, 6)
+GRID = (6000, 8)
 """(grid steps over the best plan's makespan, ng neighbourhood size): the cap covers'
-fine stage."""
+fine stage's steps (fewer under the memory cap), with neighbourhoods of 8: their
+stronger LP leaves less room at a cap, and so fewer routes to enumerate (seed 0, 600 s:
+clustered 0.70 % against 1.39 % with 6; ``paper/exact.md``, section 4)."""
 
 ALPHA = 1.0
 """A walk's cost per route."""
