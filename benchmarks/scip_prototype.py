@@ -3,7 +3,7 @@
 Needs PySCIPOpt, which is not a dependency of mdcopt (``pip install pyscipopt``).
 
 Usage: python benchmarks/scip_prototype.py --cells NAME --seeds 0,4 --time-limit 60
-           [--deadline-slack 0.1-0.4] [--timed]
+           [exact.py's scenario options, the mean only] [--timed]
 
 HiGHS has no lazy-constraint callback (its issue 3078), so the arc model re-solves
 (``mdcopt/models/arcs/driver.py``). Here, for the mean: OR-Tools' plan of 6 s
@@ -15,22 +15,25 @@ connectivity cuts, then the energy and rounded battery cuts
 (``ArcLoop._separate_lp``), and on every integer solution the cuts it breaks
 (``solution_cuts``), a solution that breaks a limit never accepted. The rows the
 separators add to the Pyomo model go to SCIP as rows. Dual reductions are off (SCIP
-does not see the rows to come). Prints the plan, the root, SCIP's status, its bound
-(at most the best plan's value below which the fixings hold) and the plan the
-evaluator scores (``paper/exact.md``, section 4, SCIP's branch-and-cut tried).
+does not see the rows to come). Prints ``exact.py --cells --verbose``'s lines (so
+``check_optima.py`` compares them with its runs): the best plan as the evaluator
+scores it, and SCIP's bound taken up to the value below which the fixings hold
+(proven only where it meets the plan's value); then the root and SCIP's status
+(``paper/exact.md``, section 4, "SCIP's branch-and-cut, measured against the
+re-solves").
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
+from check_optima import OPTIONS, add_scenario_options, options_line
 from deadline_gate import ortools_context
-from exact import cells_of, label_of, seeds_of
+from exact import cell_config, cells_of, label_of, row, seeds_of
 from pyomo.repn.standard_repn import generate_standard_repn
 from pyscipopt import SCIP_RESULT, Conshdlr, Model, quicksum
 
@@ -39,8 +42,9 @@ from mdcopt.models.arcs.cuts import recorded_solution, solution_cuts
 from mdcopt.models.arcs.driver import ArcLoop
 from mdcopt.models.arcs.model import plan_of, set_plan
 from mdcopt.models.classes import route_usable
-from mdcopt.models.context import SolveContext
+from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.routes.time_bound import route_time_bound
+from mdcopt.result import Result
 
 
 class PyomoRows:
@@ -163,33 +167,30 @@ def scip_of(loop: ArcLoop, limit_s: float) -> tuple[Model, ArcCuts]:
 
 def best_plan(scip: Model, loop: ArcLoop, cuts: ArcCuts) -> list[list[int]] | None:
     """SCIP's best solution as a plan, if it is one."""
-    sol = scip.getBestSol()
-    values = cuts._values(sol)
+    if not scip.getNSols():
+        return None
+    values = cuts._values(scip.getBestSol())
     got = recorded_solution(loop.model, loop.data, loop.arcs, values)
     if got is None or not cuts._usable(values):
         return None
     return plan_of(loop.ctx.instance, loop.data, got[0])
 
 
-def run(ctx: SolveContext, timed: bool, started: float) -> str:
-    """One scenario (see the module); its report line."""
-    plan_s = ctx.value_s
+def run(ctx: SolveContext, timed: bool) -> tuple[Result, str]:
+    """One scenario (see the module): its result, scored by the evaluator and proven only
+    where the bound meets the best plan's value, and what SCIP did."""
     if timed:
         route_time_bound(ctx)
     loop = ArcLoop(ctx)
     loop.root()
-    root = f"root {loop.root_bound:.6f} at {time.perf_counter() - started:.1f} s"
+    root = f"root {loop.root_bound:.6f} at {ctx.budget.elapsed_s():.1f} s"
     scip, cuts = scip_of(loop, ctx.budget.left_s())
     scip.optimize()
-    plan = best_plan(scip, loop, cuts)
-    if plan is not None:
-        ctx.offer(plan, "SCIP")
+    ctx.offer(best_plan(scip, loop, cuts), "SCIP")
     # The fixings keep every plan below loop.below_s: SCIP's bound holds up to it.
     ctx.raise_bound(min(scip.getDualbound(), loop.below_s), "SCIP")
-    gap = max(0.0, ctx.value_s - ctx.bound_s) / ctx.value_s
-    return (f"plan {plan_s:.6f} (OR-Tools), {root}; SCIP {scip.getStatus()}, "
-            f"{scip.getNNodes()} nodes; best plan {ctx.value_s:.6f} (evaluator), bound "
-            f"{ctx.bound_s:.6f}, gap {100 * gap:.4f}%, wall {time.perf_counter() - started:.1f} s")
+    return (ctx.result(Outcome(), "scip prototype"),
+            f"{root}; SCIP {scip.getStatus()}, {scip.getNNodes()} nodes")
 
 
 def main() -> None:
@@ -197,18 +198,22 @@ def main() -> None:
     parser.add_argument("--cells", default="0-5 center random m4")
     parser.add_argument("--seeds", default="4")
     parser.add_argument("--time-limit", type=float, default=60.0)
-    parser.add_argument("--deadline-slack", default=None)
-    parser.add_argument("--timed", action="store_true")
+    parser.add_argument("--timed", action="store_true", help="the timed route bound first")
+    add_scenario_options(parser)
     args = parser.parse_args()
+    if args.objective != "avg":
+        parser.error("the prototype measures the mean only")
+    # exact.py's lines, so that check_optima.py compares them with its runs.
+    print(options_line(**{name: getattr(args, name) for name in OPTIONS},
+                       time_limit_s=args.time_limit), flush=True)
     for cell in cells_of(args.cells):
         for seed in seeds_of(args.seeds):
-            config = cell.config(50)
-            if args.deadline_slack is not None:
-                config = dataclasses.replace(config, deadline_slack=args.deadline_slack)
             started = time.perf_counter()
-            ctx = ortools_context(generate(seed, config), "avg", 6.0,
+            ctx = ortools_context(generate(seed, cell_config(cell, args)), "avg", 6.0,
                                   limit_s=args.time_limit)
-            print(f"{label_of(cell)} s{seed}: {run(ctx, args.timed, started)}", flush=True)
+            result, note = run(ctx, args.timed)
+            print("  " + row(f"{label_of(cell)} s{seed}", result,
+                             time.perf_counter() - started) + f"  ({note})", flush=True)
 
 
 if __name__ == "__main__":
