@@ -38,7 +38,7 @@ from pyomo.repn.standard_repn import generate_standard_repn
 from pyscipopt import SCIP_RESULT, Conshdlr, Model, quicksum
 
 from mdcopt.generator import generate
-from mdcopt.models.arcs.cuts import recorded_solution, solution_cuts
+from mdcopt.models.arcs.cuts import Solution, recorded_solution, solution_cuts
 from mdcopt.models.arcs.driver import ArcLoop
 from mdcopt.models.arcs.model import plan_of, set_plan
 from mdcopt.models.classes import route_usable
@@ -76,12 +76,11 @@ class PyomoRows:
             upper = None if con.upper is None else pyo.value(con.upper) - constant
             if lower is not None and lower == upper:
                 self.scip.addCons(terms == lower)
-                added += 1
-                continue
-            if lower is not None:
-                self.scip.addCons(terms >= lower)
-            if upper is not None:
-                self.scip.addCons(terms <= upper)
+            else:
+                if lower is not None:
+                    self.scip.addCons(terms >= lower)
+                if upper is not None:
+                    self.scip.addCons(terms <= upper)
             added += 1
         return added
 
@@ -97,29 +96,32 @@ class ArcCuts(Conshdlr):  # type: ignore[misc]
     def _values(self, sol: Any = None) -> np.ndarray:
         return np.array([self.model.getSolVal(sol, x) for x in self.legs])
 
-    def _usable(self, values: np.ndarray) -> bool | None:
-        """Whether an integer solution is a plan (None: not a set of routes)."""
-        got = recorded_solution(self.loop.model, self.loop.data, self.loop.arcs, values)
+    def _solution(self, sol: Any = None) -> Solution | None:
+        """An integer solution's routes and loops (None: not a set of routes)."""
+        return recorded_solution(self.loop.model, self.loop.data, self.loop.arcs,
+                                 self._values(sol))
+
+    def usable(self, got: Solution | None) -> bool:
+        """Whether a solution is a plan: routes only, each within its limits."""
         if got is None:
-            return None
+            return False
         routes, loops = got
         return not any(loops) and all(
             route_usable(self.loop.data.datas[c], [b - 1 for b in r])
             for c, class_routes in enumerate(routes) for r in class_routes)
 
     def conscheck(self, constraints: Any, solution: Any, *args: Any, **kw: Any) -> dict:
-        ok = self._usable(self._values(solution))
+        ok = self.usable(self._solution(solution))
         return {"result": SCIP_RESULT.FEASIBLE if ok else SCIP_RESULT.INFEASIBLE}
 
     def _enforce(self) -> dict:
-        values = self._values()
-        got = recorded_solution(self.loop.model, self.loop.data, self.loop.arcs, values)
+        got = self._solution()
         if got is None:
             return {"result": SCIP_RESULT.INFEASIBLE}
         solution_cuts(self.loop.model, self.loop.data, *got, self.seen)
         if self.rows.add_new():
             return {"result": SCIP_RESULT.CONSADDED}
-        ok = self._usable(values)
+        ok = self.usable(got)
         return {"result": SCIP_RESULT.FEASIBLE if ok else SCIP_RESULT.INFEASIBLE}
 
     def consenfolp(self, *args: Any, **kw: Any) -> dict:
@@ -169,9 +171,8 @@ def best_plan(scip: Model, loop: ArcLoop, cuts: ArcCuts) -> list[list[int]] | No
     """SCIP's best solution as a plan, if it is one."""
     if not scip.getNSols():
         return None
-    values = cuts._values(scip.getBestSol())
-    got = recorded_solution(loop.model, loop.data, loop.arcs, values)
-    if got is None or not cuts._usable(values):
+    got = cuts._solution(scip.getBestSol())
+    if got is None or not cuts.usable(got):
         return None
     return plan_of(loop.ctx.instance, loop.data, got[0])
 
