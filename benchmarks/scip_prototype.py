@@ -96,7 +96,7 @@ class ArcCuts(Conshdlr):  # type: ignore[misc]
     def _values(self, sol: Any = None) -> np.ndarray:
         return np.array([self.model.getSolVal(sol, x) for x in self.legs])
 
-    def _solution(self, sol: Any = None) -> Solution | None:
+    def solution(self, sol: Any = None) -> Solution | None:
         """An integer solution's routes and loops (None: not a set of routes)."""
         return recorded_solution(self.loop.model, self.loop.data, self.loop.arcs,
                                  self._values(sol))
@@ -111,11 +111,11 @@ class ArcCuts(Conshdlr):  # type: ignore[misc]
             for c, class_routes in enumerate(routes) for r in class_routes)
 
     def conscheck(self, constraints: Any, solution: Any, *args: Any, **kw: Any) -> dict:
-        ok = self.usable(self._solution(solution))
+        ok = self.usable(self.solution(solution))
         return {"result": SCIP_RESULT.FEASIBLE if ok else SCIP_RESULT.INFEASIBLE}
 
     def _enforce(self) -> dict:
-        got = self._solution()
+        got = self.solution()
         if got is None:
             return {"result": SCIP_RESULT.INFEASIBLE}
         solution_cuts(self.loop.model, self.loop.data, *got, self.seen)
@@ -171,7 +171,7 @@ def best_plan(scip: Model, loop: ArcLoop, cuts: ArcCuts) -> list[list[int]] | No
     """SCIP's best solution as a plan, if it is one."""
     if not scip.getNSols():
         return None
-    got = cuts._solution(scip.getBestSol())
+    got = cuts.solution(scip.getBestSol())
     if got is None or not cuts.usable(got):
         return None
     return plan_of(loop.ctx.instance, loop.data, got[0])

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
-from mdcopt.models.routes.cap_cover import CapCover, cover_of
+from mdcopt.models.routes.cap_cover import GRID_STAGES, CapCover, cover_of
 from mdcopt.models.routes.cap_walks import CapWalks
 from mdcopt.models.routes.driver import ENUMERATION_COLUMNS
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route
@@ -45,11 +45,12 @@ from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns
 
-GRID = (6000, 8)
+GRID = (GRID_STAGES[-1][0], 8)
 """(grid steps over the best plan's makespan, ng neighbourhood size): the cap covers'
-fine stage's steps (fewer under the memory cap), with neighbourhoods of 8: their
-stronger LP leaves less room at a cap, and so fewer routes to enumerate (seed 0, 600 s:
-clustered 0.70 % against 1.39 % with 6; ``paper/exact.md``, section 4)."""
+fine stage's steps (fewer under the memory cap), with neighbourhoods of 8, not the
+covers' 6: their stronger LP leaves less room at a cap, and so fewer routes to
+enumerate (seed 0, 600 s: clustered 0.70 % against 1.39 % with 6; ``paper/exact.md``,
+section 4)."""
 
 ALPHA = 1.0
 """A walk's cost per route."""
