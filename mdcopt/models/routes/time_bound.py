@@ -42,11 +42,10 @@ from mdcopt.models.classes import (
 )
 from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
-from mdcopt.models.routes.driver import ENUMERATION_COLUMNS, with_incumbent
+from mdcopt.models.routes.driver import with_incumbent
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
 from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation, memory_count
-from mdcopt.models.routes.pricer import ENUMERATION_LABELS
 from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns, plan_of_walks
 
 GRID_STEPS = (3000, 24000)
@@ -86,6 +85,17 @@ BAR_SLACK = 1e-7
 FIRST_SHARE = 1.0 / 16.0
 """Share of the gap below which the enumeration tries first (:func:`enumerate_better`):
 the routes it needs grow steeply with the room, so it climbs to the whole gap."""
+
+ENUMERATION_LABELS = 10_000_000
+"""Labels one enumeration may create before it stops (:data:`ENUMERATION_COLUMNS`
+says why more than the route model's
+:data:`mdcopt.models.routes.pricer.ENUMERATION_LABELS`)."""
+
+ENUMERATION_COLUMNS = 1_500_000
+"""Routes one enumeration may return for the integer master, at most. More than the
+route model's :data:`mdcopt.models.routes.driver.ENUMERATION_COLUMNS`: on 2 UAVs from
+the centre with ``--deadline-slack 0.1-0.4`` (seed 1) the whole gap holds 343,934
+routes, which the master proves optimal (``paper/exact.md``, section 4)."""
 
 MAX_STOPS = 3
 """Times the enumeration may stop at its limits before the models get the time left."""
