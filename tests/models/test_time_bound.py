@@ -262,3 +262,19 @@ def test_enumeration_stopped_at_its_limit_still_raises_the_bound(monkeypatch):
         assert ctx.bound_s <= optimum * (1 + 1e-9)
         raised += ctx.bound_s > before and not ctx.gap_closed
     assert raised >= 2
+
+
+def test_enumeration_past_its_route_limit_stops_and_claims_nothing(monkeypatch):
+    # The master's route limit is the module's own: past it the enumeration stops
+    # without a master, so neither the bound nor the plan moves.
+    stopped = 0
+    for _, ctx, classes, datas, rounds, bounded in _bounded_starts():
+        monkeypatch.setattr(time_bound, "ENUMERATION_COLUMNS", 0)
+        before = (ctx.bound_s, ctx.value_s)
+        outcome = enumerate_below(ctx, classes, datas, rounds, bounded, ctx.value_s)
+        monkeypatch.undo()
+        assert outcome in ("enumeration stopped", "proven")
+        stopped += outcome == "enumeration stopped"
+        if outcome == "enumeration stopped":
+            assert (ctx.bound_s, ctx.value_s) == before
+    assert stopped >= 3

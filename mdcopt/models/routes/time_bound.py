@@ -71,8 +71,12 @@ WALKS_PER_ROUND = 30
 BAR_TIME_SHARE = 0.1
 """Share of the time left that the reduced-cost fixing may take."""
 
-ENUMERATION_TIME_SHARE = 0.3
-"""Share of the time left that the enumeration may take."""
+ENUMERATION_TIME_SHARE = 0.7
+"""Share of the time left that the enumeration may take. Most of it: where the whole
+gap's routes can be enumerated, the master proves the optimum, which the arc model
+after it rarely does in the time left (edge take-off, ``--deadline-slack 0.1-0.4``,
+seed 0: at 0.3 every try at the whole gap stopped at its time, with 0.7 979,989 routes
+were enumerated and proven optimal; ``paper/exact.md``, section 4)."""
 
 MASTER_TIME_SHARE = 0.5
 """Share of the time left that the integer master over the enumerated routes may take
