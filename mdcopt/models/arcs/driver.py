@@ -116,9 +116,11 @@ each deadline cut forbids one order; the bound rose by 0.03-0.05 a round."""
 MIP_HEURISTIC_EFFORT = 0.0
 """HiGHS's ``mip_heuristic_effort`` in the loop's integer solves (its default: 0.05).
 Each solve starts from a model whose plans the loop already has (OR-Tools', PyVRP's
-from late solutions), and only its bound counts; without the heuristics' share of
-the search, centre seed 6 (60 s: 2.17 %; 600 s: 0.29 % with them) was proven in 407 s
-(``paper/exact.md``, section 4)."""
+from late solutions), and only its bound counts. Measured at 600 s (``paper/exact.md``,
+section 4): centre seed 4 ends at 0.081 % against 0.18 % with them; on seed 6 the
+solves reach the same bounds sooner (123.309 at 247 and 312 s in two traced runs,
+against 347 s), proven in one run of three (407 s), at 0.29 % as before in two; at
+60 s, the nine cells within the noise."""
 
 FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the

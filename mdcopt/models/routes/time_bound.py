@@ -71,12 +71,10 @@ WALKS_PER_ROUND = 30
 BAR_TIME_SHARE = 0.1
 """Share of the time left that the reduced-cost fixing may take."""
 
-ENUMERATION_TIME_SHARE = 0.7
-"""Share of the time left that the enumeration may take. Most of it: where the whole
-gap's routes can be enumerated, the master proves the optimum, which the arc model
-after it rarely does in the time left (edge take-off, ``--deadline-slack 0.1-0.4``,
-seed 0: at 0.3 every try at the whole gap stopped at its time, with 0.7 979,989 routes
-were enumerated and proven optimal; ``paper/exact.md``, section 4)."""
+ENUMERATION_TIME_SHARE = 0.3
+"""Share of the time left that the enumeration may take. (0.7 was tried on edge
+take-off, ``--deadline-slack 0.1-0.4``, seed 0: proven in 390 s in one run, 0.88 %
+in the next, against 0.80 % at 0.3; ``paper/exact.md``, section 4.)"""
 
 MASTER_TIME_SHARE = 0.5
 """Share of the time left that the integer master over the enumerated routes may take
@@ -99,7 +97,10 @@ ENUMERATION_COLUMNS = 1_500_000
 """Routes one enumeration may return for the integer master, at most. More than the
 route model's :data:`mdcopt.models.routes.driver.ENUMERATION_COLUMNS`: on 2 UAVs from
 the centre with ``--deadline-slack 0.1-0.4`` (seed 1) the whole gap holds 343,934
-routes, which the master proves optimal (``paper/exact.md``, section 4)."""
+routes, which the master proves optimal (``paper/exact.md``, section 4). Memory: the
+solves of the tight-deadline runs peaked at 3.2 GB (0.5-0.8 GB where the enumeration
+stays small); edge take-off seed 0, with 0.7 of the time for the enumeration and
+979,989 routes, at 6.6 GB."""
 
 MAX_STOPS = 3
 """Times the enumeration may stop at its limits before the models get the time left."""
