@@ -113,15 +113,6 @@ model as time flows (:meth:`ArcLoop._flow_late_classes`). Measured (edge take-of
 seed 5, 60 s): each round's optimum was late on the same UAV in another order, and
 each deadline cut forbids one order; the bound rose by 0.03-0.05 a round."""
 
-MIP_HEURISTIC_EFFORT = 0.0
-"""HiGHS's ``mip_heuristic_effort`` in the loop's integer solves (its default: 0.05).
-Each solve starts from a model whose plans the loop already has (OR-Tools', PyVRP's
-from late solutions), and only its bound counts. Measured at 600 s (``paper/exact.md``,
-section 4): centre seed 4 ends at 0.081 % against 0.18 % with them; on seed 6 the
-solves reach the same bounds sooner (123.309 at 247 and 312 s in two traced runs,
-against 347 s), proven in one run of three (407 s), at 0.29 % as before in two; at
-60 s, the nine cells within the noise."""
-
 FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
 best plan's value: the bound of a plan through the LP's duals holds up to HiGHS's
@@ -193,7 +184,6 @@ class ArcLoop:
         _add_route_count(self.model, self.data, ctx.instance.m)
         self.below_s = _bar(self.model, ctx)
         self.opt = exact_highs()
-        self.opt.highs_options["mip_heuristic_effort"] = MIP_HEURISTIC_EFFORT
         self.arcs = list(self.model.A)
         self.legs = list(self.model.x.values())  # in the order of self.arcs
         self.found: ImprovingSolutions | None = None
