@@ -73,6 +73,36 @@ class LabelLimit(Exception):  # noqa: N818 - a limit, not an error
     """The labeling created more labels than it was allowed to."""
 
 
+@dataclass(frozen=True)
+class _Rows:
+    """A class's data and a query's duals as Python lists (see :meth:`Labeling._extend`)."""
+
+    size: int
+    succ: list[list[int]]  # per task, the tasks a leg from it may reach
+    leg_s: list[list[float]]
+    leg_j: list[list[float]]
+    priced: list[list[float]]  # weight * (leg + transmission at its head), per leg
+    tran_s: list[float]
+    finish_cap_s: list[float]
+    back_s: list[float]
+    back_j: list[float]
+    duals: list[float]
+    profit: list[float]
+    timed: bool
+    powered: bool
+    battery_cap_j: float
+
+    @classmethod
+    def of(cls, data: ClassData, query: PricingQuery, profit: NDArray[np.float64]) -> _Rows:
+        """The lists of ``data`` at ``query``, with the labels' ``profit`` per task."""
+        return cls(data.size, [np.flatnonzero(row).tolist() for row in data.leg_ok],
+                   data.leg_s.tolist(), data.leg_j.tolist(),
+                   (query.weight * (data.leg_s + data.tran_s[None, :])).tolist(),
+                   data.tran_s.tolist(), data.finish_cap_s.tolist(), data.back_s.tolist(),
+                   data.back_j.tolist(), np.asarray(query.duals, dtype=float).tolist(),
+                   profit.tolist(), data.timed, data.powered, float(data.battery_cap_j))
+
+
 class Labeling:
     """One labeling run over a class (see the module docstring).
 
@@ -112,7 +142,14 @@ class Labeling:
         bounded = ng_bounds is not None or time_bounds is not None
         self.ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
         self.alone = 0 if ng is None else int(ng.alone)  # type: ignore[attr-defined]
-        self.ng_bounds, self.time_bounds = ng_bounds, time_bounds
+        # Both kinds of bounds as one (step, task, memory) table: ng bounds are one step.
+        if time_bounds is not None:
+            self._ahead, self._step_s = time_bounds
+        elif ng_bounds is not None:
+            self._ahead, self._step_s = ng_bounds[None], math.inf
+        else:
+            self._ahead, self._step_s = np.full((1, 1, 1), -math.inf), math.inf
+        self._last_step = self._ahead.shape[0] - 1
         # Label columns.
         self.node: list[int] = []
         self.mask: list[int] = []
@@ -126,6 +163,9 @@ class Labeling:
         self.buckets: dict[tuple[int, int], list[int]] = {}
         self.best: dict[int, tuple[float, int]] = {}  # set -> (reduced cost, label)
         self._completion_bound()
+        self._rows = _Rows.of(data, query, self.profit)
+        self._flat_to = None if self.ng_to is None else self.ng_to.ravel().tolist()
+        self._memories = 0 if self.ng_to is None else int(self.ng_to.shape[2])
 
     def _completion_bound(self) -> None:
         """Each unvisited task can add at most its 'profit' to what a label gains."""
@@ -144,30 +184,29 @@ class Labeling:
     def _still_to_come(self, b: int, mem: int, t: float) -> float:
         """A lower bound on the reduced cost a label at task b, ng memory ``mem`` and
         time t still adds (-inf without bounds: nothing is pruned)."""
-        if self.time_bounds is not None:
-            ahead, step_s = self.time_bounds
-            step = min(int(t / step_s), ahead.shape[0] - 1)
-            return float(ahead[step, b, mem])
-        if self.ng_bounds is not None:
-            return float(self.ng_bounds[b, mem])
-        return -math.inf
+        if self.ng_to is None:
+            return -math.inf
+        return self._ahead.item(min(int(t / self._step_s), self._last_step), b, mem)
 
     def _key(self, b: int, msk: int) -> tuple[int, int]:
         return (b, msk) if self.same_set_only else (b, 0)
 
     def _dominated(self, group: list[int], msk: int, t: float, e: float, r: float) -> bool:
-        d = self.data
+        rows = self._rows
         for p in group:
             if (self.cost[p] <= r + COMPARE_ATOL
-                    and (not d.timed or self.time_s[p] <= t + COMPARE_ATOL)
-                    and (not d.powered or self.energy_j[p] <= e + COMPARE_ATOL)
+                    and (not rows.timed or self.time_s[p] <= t + COMPARE_ATOL)
+                    and (not rows.powered or self.energy_j[p] <= e + COMPARE_ATOL)
                     and (self.same_set_only or self.mask[p] & ~msk == 0)):
                 return True
         return False
 
-    def _insert(self, b: int, msk: int, t: float, e: float, r: float, spent: float,
+    def _insert(self, key: tuple[int, int], t: float, e: float, r: float, spent: float,
                 parent: int, mem: int) -> int:
+        """A new label at task ``key[0]`` with the set of its parent plus that task."""
         p = len(self.node)
+        b = key[0]
+        msk = (self.mask[parent] if parent >= 0 else 0) | 1 << b
         self.node.append(b)
         self.mask.append(msk)
         self.time_s.append(t)
@@ -176,13 +215,14 @@ class Labeling:
         self.spent.append(spent)
         self.parent.append(parent)
         self.memory.append(mem)
-        self.buckets.setdefault(self._key(b, msk), []).append(p)
+        self.buckets.setdefault(key, []).append(p)
         if p >= self.max_labels:
             raise LabelLimit(f"more than {self.max_labels} labels")
         if self.budget is not None and p % 4096 == 0:
             self.budget.check()
-        rc = r + self.q.weight * self.data.back_s[b] - self.q.mu
-        if (rc <= self.q.threshold and t + self.data.back_s[b] <= self.q.max_cost_s
+        back_s = self._rows.back_s[b]
+        rc = r + self.q.weight * back_s - self.q.mu
+        if (rc <= self.q.threshold and t + back_s <= self.q.max_cost_s
                 + COMPARE_ATOL and (msk not in self.best or rc < self.best[msk][0])):
             self.best[msk] = (rc, p)
         return p
@@ -198,45 +238,58 @@ class Labeling:
             r = q.weight * t - q.duals[b]
             if r + self._still_to_come(b, self.alone, t) > q.threshold + COMPARE_ATOL:
                 continue
-            frontier.append(self._insert(b, 1 << b, t, e, r, self.profit[b], -1, self.alone))
+            frontier.append(self._insert(self._key(b, 1 << b), t, e, r, self.profit[b], -1,
+                                                     self.alone))
         return frontier
 
     def _extend(self, p: int, fresh: dict[tuple[int, int], list[int]]) -> list[int]:
         """The labels that extend label ``p`` by one task and survive."""
-        d, q = self.data, self.q
+        q, rows = self.q, self._rows
         a, msk, t0, e0, r0, sp0 = (self.node[p], self.mask[p], self.time_s[p],
                                    self.energy_j[p], self.cost[p], self.spent[p])
         if self._hopeless(r0, sp0):
             return []
+        # Python floats and lists, not numpy scalars, and the helpers inlined: this loop
+        # runs for every label (millions in an enumeration), with the same sums in the
+        # same order as _hopeless and _still_to_come.
+        limit = q.threshold + COMPARE_ATOL
+        max_s = q.max_cost_s + COMPARE_ATOL
+        total, home, mu = self.total_profit, q.weight * self.min_back_s, q.mu
+        leg_s, leg_j, priced = rows.leg_s[a], rows.leg_j[a], rows.priced[a]
+        flat_to, g = self._flat_to, self._memories
+        mem_at = a * rows.size * g + self.memory[p]
+        ahead, step_s, last = self._ahead.item, self._step_s, self._last_step
+        by_set, heuristic = self.same_set_only, self.keep_per_node is not None
+        groups = fresh if heuristic else self.buckets
         out = []
-        for b in np.flatnonzero(d.leg_ok[a]).tolist():
+        for b in rows.succ[a]:
             bit = 1 << b
             if msk & bit:
                 continue
-            t = t0 + d.leg_s[a, b] + d.tran_s[b]
-            if t > d.finish_cap_s[b] or t + d.back_s[b] > q.max_cost_s + COMPARE_ATOL:
+            t = t0 + leg_s[b] + rows.tran_s[b]
+            if t > rows.finish_cap_s[b] or t + rows.back_s[b] > max_s:
                 continue
-            e = e0 + d.leg_j[a, b]
-            if d.powered and e + d.back_j[b] > d.battery_cap_j:
+            e = e0 + leg_j[b]
+            if rows.powered and e + rows.back_j[b] > rows.battery_cap_j:
                 continue
-            r = r0 + q.weight * (d.leg_s[a, b] + d.tran_s[b]) - q.duals[b]
-            sp = sp0 + self.profit[b]
-            if self._hopeless(r, sp):
+            r = r0 + priced[b] - rows.duals[b]
+            sp = sp0 + rows.profit[b]
+            if r - (total - sp) + home - mu > limit:
                 continue
             mem = self.alone
-            if self.ng_to is not None:
-                mem = int(self.ng_to[a, b, self.memory[p]])
-                if mem < 0 or r + self._still_to_come(b, mem, t) > q.threshold + COMPARE_ATOL:
+            if flat_to is not None:
+                mem = flat_to[mem_at + b * g]
+                if mem < 0 or r + ahead(min(int(t / step_s), last), b, mem) > limit:
                     continue
             # Heuristic pricing keeps few labels per task and round: it compares within
             # the round (``fresh``), not with every label ever made at the task.
-            key = self._key(b, msk | bit)
-            group = fresh.get(key, []) if self.keep_per_node is not None else \
-                self.buckets.get(key, [])
-            if self._dominated(group, msk | bit, t, e, r):
+            key = (b, msk | bit) if by_set else (b, 0)
+            group = groups.get(key)
+            if group and self._dominated(group, msk | bit, t, e, r):
                 continue
-            new = self._insert(b, msk | bit, t, e, r, sp, p, mem)
-            fresh.setdefault(key, []).append(new)
+            new = self._insert(key, t, e, r, sp, p, mem)
+            if heuristic:
+                fresh.setdefault(key, []).append(new)
             out.append(new)
         return out
 
