@@ -98,9 +98,8 @@ ENUMERATION_COLUMNS = 1_500_000
 route model's :data:`mdcopt.models.routes.driver.ENUMERATION_COLUMNS`: on 2 UAVs from
 the centre with ``--deadline-slack 0.1-0.4`` (seed 1) the whole gap holds 343,934
 routes, which the master proves optimal (``paper/exact.md``, section 4). Memory: the
-solves of the tight-deadline runs peaked at 3.2 GB (0.5-0.8 GB where the enumeration
-stays small); edge take-off seed 0, with 0.7 of the time for the enumeration and
-979,989 routes, at 6.6 GB."""
+solves of the tight-deadline runs peaked at 5.3 GB (edge take-off seed 0, whose whole
+gap holds 979,989 routes; 0.5-0.8 GB where the enumeration stays small)."""
 
 MAX_STOPS = 3
 """Times the enumeration may stop at its limits before the models get the time left."""
