@@ -52,14 +52,10 @@ def captured_enumerations(args: argparse.Namespace) -> list[dict[str, Any]]:
 
 
 def relabel(case: dict[str, Any]) -> tuple[Labeling, list[Any], float]:
-    """One run of the enumeration's labeling (as ``CapWalks.enumerate`` builds it)."""
-    walks, query = case["walks"], case["query"]
-    data = dataclasses.replace(walks.data,
-                               leg_ok=walks.data.leg_ok & ~(case["through"] > query.threshold))
+    """One run of the enumeration's labeling (:meth:`CapWalks.labeling`), no budget."""
     start = time.perf_counter()
-    labels = Labeling(data, case["cls"], query, same_set_only=True,
-                      max_labels=case["max_labels"], ng=walks.ng,
-                      time_bounds=(case["ahead"], walks.step_s))
+    labels = case["walks"].labeling(case["cls"], case["query"], case["ahead"],
+                                    case["through"], None, case["max_labels"])
     found = labels.run()
     return labels, found, time.perf_counter() - start
 

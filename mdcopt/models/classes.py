@@ -48,12 +48,13 @@ class ClassData:
         """Number of tasks the class can serve."""
         return int(self.tasks.size)
 
-    @property
+    # Cached: the labeling asks for every label it compares.
+    @cached_property
     def timed(self) -> bool:
         """Whether a deadline can bind."""
         return bool(np.isfinite(self.finish_cap_s).any())
 
-    @property
+    @cached_property
     def powered(self) -> bool:
         """Whether the battery can bind."""
         return math.isfinite(self.battery_j)

@@ -177,16 +177,23 @@ class CapWalks:
     def enumerate(self, cls: int, query: PricingQuery, ahead: NDArray[np.float64],
                   through: NDArray[np.float64], budget: TimeBudget, max_labels: int
                   ) -> list[Route]:
-        """Every task set's cheapest elementary route within ``query.threshold`` (the
-        labeling's enumeration, :class:`Labeling` with ``same_set_only``), over the legs
-        whose least reduced cost through them (``through``, :meth:`leg_least`) is
-        within it, each label pruned by ``ahead`` (:meth:`ahead`); all at the query's
-        duals and weight. Raises :class:`LabelLimit` past ``max_labels`` labels."""
+        """Every task set's cheapest elementary route within ``query.threshold``: the
+        routes of :meth:`labeling`'s run. Raises :class:`LabelLimit` past ``max_labels``
+        labels."""
+        labels = self.labeling(cls, query, ahead, through, budget, max_labels)
+        return [route for _, route in labels.run()]
+
+    def labeling(self, cls: int, query: PricingQuery, ahead: NDArray[np.float64],
+                 through: NDArray[np.float64], budget: TimeBudget | None, max_labels: int
+                 ) -> Labeling:
+        """The enumeration's labeling, not yet run (:class:`Labeling` with
+        ``same_set_only``): over the legs whose least reduced cost through them
+        (``through``, :meth:`leg_least`) is within the threshold, each label pruned by
+        ``ahead`` (:meth:`ahead`); all at the query's duals and weight."""
         kept = dataclasses.replace(self.data,
                                    leg_ok=self.data.leg_ok & ~(through > query.threshold))
-        labels = Labeling(kept, cls, query, same_set_only=True, max_labels=max_labels,
-                          budget=budget, ng=self.ng, time_bounds=(ahead, self.step_s))
-        return [route for _, route in labels.run()]
+        return Labeling(kept, cls, query, same_set_only=True, max_labels=max_labels,
+                        budget=budget, ng=self.ng, time_bounds=(ahead, self.step_s))
 
     def walks(self, reduced: NDArray[np.float64], limit: int, below: float
               ) -> list[list[int]]:

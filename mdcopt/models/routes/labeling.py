@@ -77,7 +77,6 @@ class LabelLimit(Exception):  # noqa: N818 - a limit, not an error
 class _Rows:
     """A class's data and a query's duals as Python lists (see :meth:`Labeling._extend`)."""
 
-    size: int
     succ: list[list[int]]  # per task, the tasks a leg from it may reach
     leg_s: list[list[float]]
     leg_j: list[list[float]]
@@ -88,19 +87,16 @@ class _Rows:
     back_j: list[float]
     duals: list[float]
     profit: list[float]
-    timed: bool
-    powered: bool
-    battery_cap_j: float
 
     @classmethod
     def of(cls, data: ClassData, query: PricingQuery, profit: NDArray[np.float64]) -> _Rows:
         """The lists of ``data`` at ``query``, with the labels' ``profit`` per task."""
-        return cls(data.size, [np.flatnonzero(row).tolist() for row in data.leg_ok],
+        return cls([np.flatnonzero(row).tolist() for row in data.leg_ok],
                    data.leg_s.tolist(), data.leg_j.tolist(),
                    (query.weight * (data.leg_s + data.tran_s[None, :])).tolist(),
                    data.tran_s.tolist(), data.finish_cap_s.tolist(), data.back_s.tolist(),
                    data.back_j.tolist(), np.asarray(query.duals, dtype=float).tolist(),
-                   profit.tolist(), data.timed, data.powered, float(data.battery_cap_j))
+                   profit.tolist())
 
 
 class Labeling:
@@ -142,13 +138,14 @@ class Labeling:
         bounded = ng_bounds is not None or time_bounds is not None
         self.ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
         self.alone = 0 if ng is None else int(ng.alone)  # type: ignore[attr-defined]
-        # Both kinds of bounds as one (step, task, memory) table: ng bounds are one step.
+        # Every kind of bound as one (step, task, memory) table: ng bounds are one step,
+        # no bounds one step of -inf (nothing is pruned).
         if time_bounds is not None:
             self._ahead, self._step_s = time_bounds
         elif ng_bounds is not None:
             self._ahead, self._step_s = ng_bounds[None], math.inf
         else:
-            self._ahead, self._step_s = np.full((1, 1, 1), -math.inf), math.inf
+            self._ahead, self._step_s = np.full((1, data.size, 1), -math.inf), math.inf
         self._last_step = self._ahead.shape[0] - 1
         # Label columns.
         self.node: list[int] = []
@@ -184,19 +181,17 @@ class Labeling:
     def _still_to_come(self, b: int, mem: int, t: float) -> float:
         """A lower bound on the reduced cost a label at task b, ng memory ``mem`` and
         time t still adds (-inf without bounds: nothing is pruned)."""
-        if self.ng_to is None:
-            return -math.inf
         return self._ahead.item(min(int(t / self._step_s), self._last_step), b, mem)
 
     def _key(self, b: int, msk: int) -> tuple[int, int]:
         return (b, msk) if self.same_set_only else (b, 0)
 
     def _dominated(self, group: list[int], msk: int, t: float, e: float, r: float) -> bool:
-        rows = self._rows
+        d = self.data
         for p in group:
             if (self.cost[p] <= r + COMPARE_ATOL
-                    and (not rows.timed or self.time_s[p] <= t + COMPARE_ATOL)
-                    and (not rows.powered or self.energy_j[p] <= e + COMPARE_ATOL)
+                    and (not d.timed or self.time_s[p] <= t + COMPARE_ATOL)
+                    and (not d.powered or self.energy_j[p] <= e + COMPARE_ATOL)
                     and (self.same_set_only or self.mask[p] & ~msk == 0)):
                 return True
         return False
@@ -244,7 +239,7 @@ class Labeling:
 
     def _extend(self, p: int, fresh: dict[tuple[int, int], list[int]]) -> list[int]:
         """The labels that extend label ``p`` by one task and survive."""
-        q, rows = self.q, self._rows
+        d, q, rows = self.data, self.q, self._rows
         a, msk, t0, e0, r0, sp0 = (self.node[p], self.mask[p], self.time_s[p],
                                    self.energy_j[p], self.cost[p], self.spent[p])
         if self._hopeless(r0, sp0):
@@ -256,8 +251,9 @@ class Labeling:
         max_s = q.max_cost_s + COMPARE_ATOL
         total, home, mu = self.total_profit, q.weight * self.min_back_s, q.mu
         leg_s, leg_j, priced = rows.leg_s[a], rows.leg_j[a], rows.priced[a]
+        powered, battery_j = d.powered, float(d.battery_cap_j)
         flat_to, g = self._flat_to, self._memories
-        mem_at = a * rows.size * g + self.memory[p]
+        mem_at = a * d.size * g + self.memory[p]
         ahead, step_s, last = self._ahead.item, self._step_s, self._last_step
         by_set, heuristic = self.same_set_only, self.keep_per_node is not None
         groups = fresh if heuristic else self.buckets
@@ -270,7 +266,7 @@ class Labeling:
             if t > rows.finish_cap_s[b] or t + rows.back_s[b] > max_s:
                 continue
             e = e0 + leg_j[b]
-            if rows.powered and e + rows.back_j[b] > rows.battery_cap_j:
+            if powered and e + rows.back_j[b] > battery_j:
                 continue
             r = r0 + priced[b] - rows.duals[b]
             sp = sp0 + rows.profit[b]
