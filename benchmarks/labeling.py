@@ -69,12 +69,13 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args()
     for i, case in enumerate(captured_enumerations(args), start=1):
-        best_s, digest, count = float("inf"), "", 0
+        best_s = float("inf")
         for _ in range(max(1, args.repeats)):
             labels, found, seconds = relabel(case)
-            best_s, count = min(best_s, seconds), len(labels.node)
-            digest = hashlib.sha1(repr([(round(rc, 9), route.tasks)
-                                        for rc, route in found]).encode()).hexdigest()[:12]
+            best_s = min(best_s, seconds)
+        count = len(labels.node)
+        digest = hashlib.sha1(repr([(round(rc, 9), route.tasks)
+                                    for rc, route in found]).encode()).hexdigest()[:12]
         print(f"enumeration {i}: {len(found)} routes, {count} labels, {best_s:.2f} s, "
               f"{count / best_s:,.0f} labels/s, routes {digest}", flush=True)
 

@@ -136,7 +136,10 @@ class Labeling:
         self.same_set_only, self.keep_per_node = same_set_only, keep_per_node
         self.max_labels, self.budget = max_labels, budget
         bounded = ng_bounds is not None or time_bounds is not None
-        self.ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
+        # The ng memory moves, flat, for the extension loop (None: no memory is kept).
+        ng_to = None if ng is None or not bounded else ng.to  # type: ignore[attr-defined]
+        self._flat_to = None if ng_to is None else ng_to.ravel().tolist()
+        self._memories = 0 if ng_to is None else int(ng_to.shape[2])
         self.alone = 0 if ng is None else int(ng.alone)  # type: ignore[attr-defined]
         # Every kind of bound as one (step, task, memory) table: ng bounds are one step,
         # no bounds one step of -inf (nothing is pruned).
@@ -161,8 +164,6 @@ class Labeling:
         self.best: dict[int, tuple[float, int]] = {}  # set -> (reduced cost, label)
         self._completion_bound()
         self._rows = _Rows.of(data, query, self.profit)
-        self._flat_to = None if self.ng_to is None else self.ng_to.ravel().tolist()
-        self._memories = 0 if self.ng_to is None else int(self.ng_to.shape[2])
 
     def _completion_bound(self) -> None:
         """Each unvisited task can add at most its 'profit' to what a label gains."""
