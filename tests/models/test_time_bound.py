@@ -173,7 +173,8 @@ def test_barred_legs_are_not_flown_by_a_better_plan():
         checked += 1
         # Every route that could be in a plan below the best one (its reduced cost
         # within the room the bound leaves) flies no barred leg.
-        pi, mu, least = rounds.duals
+        at, least = rounds.duals
+        pi, mu = at.pi, at.mu
         room = ctx.value_s - rounds.best
         for c, data in enumerate(datas):
             for route in _routes_within(data, np.inf):

@@ -77,6 +77,7 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
+from mdcopt.models.arcs.walk_cuts import walk_cut_bound
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import BINDING_SHARE, deadlines_bind
 from mdcopt.models.context import Outcome, SolveContext
@@ -117,6 +118,17 @@ FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
 best plan's value: the bound of a plan through the LP's duals holds up to HiGHS's
 tolerances (1e-7 on each reduced cost, 1e-9 on the rows), summed over a plan's legs."""
+
+WALK_CUTS_AFTER_S = 60.0
+"""Seconds into the solve after which a loop still open runs the walk LP over its cuts
+once (:meth:`ArcLoop._walk_cuts`); the integer solve running then is cut short there
+(and solved again after). Most solves end before; so those keep every step they had."""
+
+WALK_CUTS_LEFT_S = 240.0
+"""Seconds that must be left then for it to run."""
+
+WALK_CUTS_TIME_SHARE = 0.25
+"""Share of the time left that it may take."""
 
 TIME_FLOW_GAP_SHARE = 0.25
 """Share of the root LP's gap to the best plan the time flows must close to stay in."""
@@ -206,6 +218,7 @@ class ArcLoop:
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
+        self.walk_cuts_run = False  # the walk LP over the cuts has run (_walk_cuts)
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
         # Legs at an upper bound of 0 in every branch (barred, or fixed at the root), and
         # those at 0 now (with the fixings of the branch solved last).
@@ -392,12 +405,17 @@ class ArcLoop:
         (in an LP of value ``value_s``) exceeds the gap to ``upper_s``; returns them."""
         room = upper_s - value_s + FIXING_RTOL * max(1.0, upper_s)
         new = (reduced > room) & among
+        self._shut(new, upper_s)
+        return new
+
+    def _shut(self, new: np.ndarray, upper_s: float) -> None:
+        """Give the legs of ``new`` (a mask) an upper bound of 0: no plan worth at most
+        ``upper_s`` flies them."""
         for i in np.flatnonzero(new).tolist():
             self.legs[i].setub(0)
         self.at_zero |= new
         if new.any():
             self.below_s = min(self.below_s, upper_s)
-        return new
 
     def _enter(self, branch: Branch) -> None:
         """Set the legs at 0 to those of every branch and ``branch``'s own."""
@@ -468,6 +486,8 @@ class ArcLoop:
     # ----- branches ---------------------------------------------------------------------
     def step(self) -> bool:
         """One round on the open branch with the lowest bound; False when none is open."""
+        if self._walk_cuts_due(0.0):
+            self._walk_cuts()
         if self.fixing is not None and self.ctx.value_s < self.fixing.upper_s:
             self._fix_below(self.ctx.value_s)  # a better plan: more legs can go
         for branch in self.branches:
@@ -496,6 +516,43 @@ class ArcLoop:
                 self._integer(branch)
         return True
 
+    def _walk_cuts_due(self, within_s: float) -> bool:
+        """Whether the walk LP over the cuts is to run within ``within_s`` from now: once,
+        for the mean with a plan on real legs, no drops, after :data:`WALK_CUTS_AFTER_S`
+        with :data:`WALK_CUTS_LEFT_S` left then."""
+        ctx = self.ctx
+        if (self.walk_cuts_run or ctx.objective != "avg" or ctx.routes is None
+                or ctx.shortened or ctx.allow_drop or ctx.gap_closed):
+            return False
+        wait_s = max(0.0, WALK_CUTS_AFTER_S - ctx.budget.elapsed_s())
+        return wait_s <= within_s and ctx.budget.left_s() - wait_s >= WALK_CUTS_LEFT_S
+
+    def _walk_cuts(self) -> None:
+        """The walk LP over the model's cuts (:mod:`mdcopt.models.arcs.walk_cuts`): its
+        bound, proven for every number of routes, is the root's; the legs it bars go
+        to 0 in every branch."""
+        self.walk_cuts_run = True
+        ctx = self.ctx
+        found = walk_cut_bound(ctx, self.model, self.data,
+                               WALK_CUTS_TIME_SHARE * ctx.budget.left_s())
+        if found is None:
+            ctx.note("walk LP with the arc model's cuts: no bound (grid or time)")
+            return
+        self.raise_root(found.bound_s, "walk LP with the arc model's cuts")
+        index = {arc: i for i, arc in enumerate(self.arcs)}
+        new = np.zeros(len(self.legs), dtype=bool)
+        for c, legs in found.barred:
+            for a, b in np.argwhere(legs).tolist():
+                i = index.get((c, a + 1, b + 1))
+                if i is not None:
+                    new[i] = True
+        new &= ~self.shut
+        self._shut(new, ctx.value_s)
+        self.shut |= new
+        ctx.stats.update(arc_walk_cut_bound_s=found.bound_s, arc_walk_cut_barred=int(new.sum()))
+        ctx.note(f"walk LP with the arc model's cuts: bound {found.bound_s:.6f}, "
+                 f"{int(new.sum())} more legs barred")
+
     def _integer(self, branch: Branch) -> None:
         self.set_relaxed(False)
         incumbent = self.ctx.routes
@@ -507,7 +564,8 @@ class ArcLoop:
             self.found = ImprovingSolutions(self.opt, self.legs)
             self.stop = BoundStop(self.opt)
         self.found.take()
-        res = self._solve_to_the_best_plan()
+        budget = self._integer_budget()
+        res = self._solve_to_the_best_plan(budget)
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
@@ -524,10 +582,18 @@ class ArcLoop:
             self.ctx.budget.check()
             if self._reached(branch):  # the stop ended it: closed in step()
                 self.stopped += 1
-            else:
-                branch.failures += 1
+            elif not (budget is not self.ctx.budget and budget.expired):
+                branch.failures += 1  # not cut short for the walk LP: a failure
 
-    def _solve_to_the_best_plan(self) -> Any:
+    def _integer_budget(self) -> TimeBudget:
+        """The solve's budget, cut short at :data:`WALK_CUTS_AFTER_S` where the walk LP
+        over the cuts is to run then."""
+        wait_s = WALK_CUTS_AFTER_S - self.ctx.budget.elapsed_s()
+        if wait_s > 0.0 and self._walk_cuts_due(wait_s):
+            return self.ctx.budget.share(wait_s)
+        return self.ctx.budget
+
+    def _solve_to_the_best_plan(self, budget: TimeBudget) -> Any:
         """The integer solve, stopped once its bound proves the best plan optimal within
         the branch (:class:`BoundStop`): HiGHS would go on to the branch's own optimum,
         which no longer matters (``paper/exact.md``, section 4)."""
@@ -535,7 +601,7 @@ class ArcLoop:
         if self.ctx.routes is not None:
             self.stop.at_least = proving_bound(self.ctx.value_s)
         try:
-            return solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
+            return solve_appsi(self.opt, self.model, budget, mip=True)
         finally:
             self.stop.at_least = math.inf
 

@@ -86,13 +86,15 @@ class CapWalks:
         return self.data.out_ok & (self.first <= self.latest)
 
     def least(self, duals: NDArray[np.float64], mu: float,
-              budget: TimeBudget | None = None, weight: float = 0.0) -> NDArray[np.float64]:
+              budget: TimeBudget | None = None, weight: float = 0.0,
+              prices: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """Run the DP at the duals (the class's tasks, local order) and the class row's
         dual ``mu``; returns, per (last task, memory), the least reduced cost
         ``weight * time home - sum of duals visited - mu`` of a walk home within the
-        cap, at the walk's real time (inf: none)."""
+        cap, at the walk's real time (inf: none); less the legs' ``prices`` where
+        given (:meth:`mdcopt.models.routes.ng.NgRelaxation.leg_costs`)."""
         d, k, g = self.data, self.data.size, self.memories
-        start, self._arc, home = self.ng.leg_costs(duals, weight)
+        start, self._arc, home = self.ng.leg_costs(duals, weight, prices)
         self._start = np.where(self.starts, start, np.inf)
         flat = self._flat
         flat.fill(np.inf)
@@ -117,12 +119,12 @@ class CapWalks:
         return best + home[:, None] - mu
 
     def leg_least(self, duals: NDArray[np.float64], mu: float, weight: float,
-                  ahead: NDArray[np.float64], budget: TimeBudget | None = None
-                  ) -> NDArray[np.float64]:
+                  ahead: NDArray[np.float64], budget: TimeBudget | None = None,
+                  prices: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """Per leg a -> b (local tasks), the least reduced cost (as :meth:`least`) of
         a walk home within the cap that flies it (inf: none): the DP forward, joined
-        with ``ahead`` (:meth:`ahead` at the same duals) after the leg."""
-        self.least(duals, mu, budget, weight)
+        with ``ahead`` (:meth:`ahead` at the same duals and prices) after the leg."""
+        self.least(duals, mu, budget, weight, prices)
         d, k, g = self.data, self.data.size, self.memories
         flat = ahead.reshape(-1)
         moves, targets = self._moves
@@ -151,14 +153,16 @@ class CapWalks:
         return moves, targets
 
     def ahead(self, duals: NDArray[np.float64], mu: float, weight: float,
-              budget: TimeBudget | None = None) -> NDArray[np.float64]:
+              budget: TimeBudget | None = None, prices: NDArray[np.float64] | None = None
+              ) -> NDArray[np.float64]:
         """(step, task, memory): the least reduced cost still to come from the state,
-        ``weight`` times the time still to fly and ``-mu`` included (inf: the state
-        cannot get home in time). A route at the task at time t, with that ng memory,
-        has at least ``ahead[floor(t / step_s)]`` still to come: its legs on from
-        there, rounded down, reach the grid's states no later than its own times."""
+        ``weight`` times the time still to fly and ``-mu`` included, the legs'
+        ``prices`` taken off where given (inf: the state cannot get home in time). A
+        route at the task at time t, with that ng memory, has at least
+        ``ahead[floor(t / step_s)]`` still to come: its legs on from there, rounded
+        down, reach the grid's states no later than its own times."""
         k, g = self.data.size, self.memories
-        _, arc, home = self.ng.leg_costs(duals, weight)
+        _, arc, home = self.ng.leg_costs(duals, weight, prices)
         home = home - mu
         ahead = np.full_like(self.steps, np.inf)
         flat = ahead.reshape(-1)

@@ -64,16 +64,20 @@ class NgRelaxation:
                     new = np.where(bits[:, pos[i, b]] == 1, -1, new)
                 self.to[i, b] = new
 
-    def leg_costs(self, duals: NDArray[np.float64], weight: float
+    def leg_costs(self, duals: NDArray[np.float64], weight: float,
+                  prices: NDArray[np.float64] | None = None
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The reduced cost of each first leg, each leg a -> b (inf: not allowed) and
         each flight home: ``weight`` times its time, less the dual of the task it
-        reaches."""
+        reaches (and less ``prices[a, b]``, node 0 the depot, where given:
+        :meth:`mdcopt.models.routes.walk_lp.LegRows.prices`)."""
         data = self.data
         start = np.where(data.out_ok, weight * (data.out_s + data.tran_s) - duals, np.inf)
         arc = np.where(data.leg_ok, weight * (data.leg_s + data.tran_s[None, :])
                        - duals[None, :], np.inf)
         end = weight * data.back_s
+        if prices is not None:
+            start, arc, end = start - prices[0, 1:], arc - prices[1:, 1:], end - prices[1:, 0]
         return start, arc, end
 
     def _forward(self, duals: NDArray[np.float64], weight: float) -> list[np.ndarray]:

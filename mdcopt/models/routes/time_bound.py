@@ -46,7 +46,13 @@ from mdcopt.models.routes.driver import with_incumbent
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
 from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation, memory_count
-from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns, plan_of_walks
+from mdcopt.models.routes.walk_lp import (
+    WalkDuals,
+    WalkLP,
+    dual_bound,
+    plan_of_columns,
+    plan_of_walks,
+)
 
 GRID_STEPS = (3000, 24000)
 """Grid steps over the longest class horizon of each stage: a coarse grid that the
@@ -146,7 +152,7 @@ def timed_rounds(ctx: SolveContext, classes: list[list[int]], datas: list[ClassD
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m)
     with contextlib.suppress(TimeUp):
         for steps in GRID_STEPS:
-            walks = _walks(ctx, datas, steps)
+            walks = grid_walks(ctx, datas, steps)
             if walks is None:
                 ctx.note("timed route bound: a leg too short for a grid within memory")
                 break
@@ -159,47 +165,72 @@ def timed_rounds(ctx: SolveContext, classes: list[list[int]], datas: list[ClassD
 @dataclass
 class TimedRounds:
     """Column generation over the walks of one grid after another, into one LP; the
-    best bound, with its duals, and the walks given to the LP."""
+    best bound, with its duals, and the walks given to the LP.
+
+    With ``smoothing`` alpha > 0 each round prices at ``alpha`` times the best bound's
+    duals plus ``1 - alpha`` times the LP's (Wentges' smoothing: the LP's duals jump
+    between rounds, the mix converges in fewer), and at the LP's own where the mix
+    finds no walk; any duals give a bound (:func:`dual_bound`)."""
 
     ctx: SolveContext
     datas: list[ClassData]
     lp: WalkLP
     weight: float
+    source: str = "timed route LP"
+    smoothing: float = 0.0
     best: float = -np.inf
     given: list[tuple[int, list[int]]] = field(default_factory=list)
-    duals: tuple[NDArray[np.float64], NDArray[np.float64], list[float]] | None = None
-    """pi, mu and each class's least reduced cost at the best bound."""
+    duals: tuple[WalkDuals, list[float]] | None = None
+    """The duals of the best bound and each class's least reduced cost there."""
 
     def add(self, c: int, walk: list[int]) -> bool:
         """A walk of class c (local tasks) at its real time; False if known."""
         data = self.datas[c]
-        if not self.lp.add(c, data.tasks[walk], self.weight * route_cost_s(data, walk)):
+        if not self.lp.add(c, data.tasks[walk], self.weight * route_cost_s(data, walk), walk):
             return False
         self.given.append((c, walk))
         return True
 
+    def prices(self, c: int, duals: WalkDuals) -> NDArray[np.float64] | None:
+        """What the leg rows' duals take off class c's legs (None: the LP has none)."""
+        if not self.lp.rows.count:
+            return None
+        return self.lp.rows.prices(c, duals.legs, self.datas[c].size)
+
     def run(self, walks: list[tuple[int, CapWalks]], budget: TimeBudget) -> None:
         """Price on these walks until no walk is new, raising the bound every round
         (the single tasks a walk can serve are the first columns)."""
-        sizes = [len(d.uavs) for d in self.datas]
         for c, w in walks:
             for first in np.flatnonzero(w.starts).tolist():
                 self.add(c, [first])
         for _ in range(MAX_ROUNDS):
-            _, pi, mu = self.lp.solve()
-            least = [np.inf] * len(sizes)
+            _, duals = self.lp.solve_duals()
             added = 0
-            for c, w in walks:
-                reduced = w.least(pi[self.datas[c].tasks], float(mu[c]), budget, self.weight)
-                least[c] = float(reduced.min())
-                added += sum(self.add(c, walk)
-                             for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
-            bound = dual_bound(pi, mu, sizes, least)
-            if bound > self.best:
-                self.best, self.duals = bound, (pi, mu, least)
-            self.ctx.raise_bound(self.best, "timed route LP")
+            if self.smoothing > 0.0 and self.duals is not None:
+                added = self._price(walks, self.duals[0].toward(duals, self.smoothing), budget)
+            if not added:
+                added = self._price(walks, duals, budget)
+            self.ctx.raise_bound(self.best, self.source)
             if not added or self.ctx.gap_closed:
                 return
+
+    def _price(self, walks: list[tuple[int, CapWalks]], duals: WalkDuals,
+               budget: TimeBudget) -> int:
+        """One pricing round at ``duals``: its bound kept if the best, its walks of
+        negative reduced cost added; returns how many."""
+        least = [np.inf] * len(self.datas)
+        added = 0
+        for c, w in walks:
+            reduced = w.least(duals.pi[self.datas[c].tasks], float(duals.mu[c]), budget,
+                              self.weight, self.prices(c, duals))
+            least[c] = float(reduced.min())
+            added += sum(self.add(c, walk)
+                         for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
+        bound = dual_bound(duals.pi, duals.mu, [len(d.uavs) for d in self.datas], least,
+                           self.lp.rows.term(duals.legs))
+        if bound > self.best:
+            self.best, self.duals = bound, (duals, least)
+        return added
 
 
 def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
@@ -209,23 +240,41 @@ def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
     ``ctx.barred`` (on the coarse grid: any grid is a relaxation). Returns each
     class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`) and
     least reduced cost through each leg."""
-    walks = _walks(ctx, datas, GRID_STEPS[0])
-    if rounds.duals is None or walks is None or ctx.gap_closed:
+    out = bounded_legs(ctx, datas, rounds)
+    if not out:
         return []
-    pi, mu, _ = rounds.duals
-    budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())
-    out = []
-    for c, w in walks:
-        duals = pi[datas[c].tasks]
-        ahead = w.ahead(duals, float(mu[c]), rounds.weight, budget)
-        through = w.leg_least(duals, float(mu[c]), rounds.weight, ahead, budget)
-        out.append(Bounded(c, w, ahead, through))
-    legs = tuple(_barred(datas[b.c], b, _threshold(ctx.value_s, rounds, b.c)) for b in out)
+    legs = tuple(barred_by(datas[b.c], b, ctx.value_s, rounds) for b in out)
     ctx.barred = BarredLegs(ctx.value_s, legs)
     barred, flown = sum(int(b.sum()) for b in legs), sum(int(d.leg_ok.sum()) for d in datas)
     ctx.stats["barred_legs"] = barred
     ctx.note(f"timed route bound: {barred} of {flown} legs barred by reduced cost")
     return out
+
+
+def bounded_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
+                 ) -> list[Bounded]:
+    """Each class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`)
+    and least reduced cost through each leg, at the best bound's duals (none without
+    them); within :data:`BAR_TIME_SHARE` of the time left."""
+    walks = grid_walks(ctx, datas, GRID_STEPS[0])
+    if rounds.duals is None or walks is None or ctx.gap_closed:
+        return []
+    at = rounds.duals[0]
+    budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())
+    out = []
+    for c, w in walks:
+        duals, mu, prices = at.pi[datas[c].tasks], float(at.mu[c]), rounds.prices(c, at)
+        ahead = w.ahead(duals, mu, rounds.weight, budget, prices)
+        through = w.leg_least(duals, mu, rounds.weight, ahead, budget, prices)
+        out.append(Bounded(c, w, ahead, through))
+    return out
+
+
+def barred_by(data: ClassData, bounded: Bounded, below_s: float, rounds: TimedRounds
+              ) -> NDArray[np.bool_]:
+    """The legs between tasks of the class that no route of a plan with a mean below
+    ``below_s`` flies, by their least reduced cost (:func:`_threshold`)."""
+    return _barred(data, bounded, _threshold(below_s, rounds, bounded.c))
 
 
 @dataclass(frozen=True)
@@ -243,7 +292,7 @@ def _threshold(below_s: float, rounds: TimedRounds, c: int) -> float:
     """The reduced cost above which no route of class c is in a plan with a mean below
     ``below_s`` (plus :data:`BAR_SLACK`, against the float noise of the sums)."""
     assert rounds.duals is not None
-    return (below_s - rounds.best + min(0.0, rounds.duals[2][c])
+    return (below_s - rounds.best + min(0.0, rounds.duals[1][c])
             + BAR_SLACK * max(1.0, below_s))
 
 
@@ -298,8 +347,8 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
         label, route or time limit) or ``"master stopped"`` (at its time share; its
         bound, capped at ``below_s``, is raised).
     """
-    assert rounds.duals is not None
-    pi, mu, _ = rounds.duals
+    assert rounds.duals is not None and not rounds.lp.rows.count, "the routes' own duals"
+    pi, mu = rounds.duals[0].pi, rounds.duals[0].mu
     budget = ctx.budget.share(ENUMERATION_TIME_SHARE * ctx.budget.left_s())
     columns: list[tuple[int, Route]] = []
     try:
@@ -350,7 +399,7 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     return "proven"
 
 
-def _walks(ctx: SolveContext, datas: list[ClassData], steps: int
+def grid_walks(ctx: SolveContext, datas: list[ClassData], steps: int
            ) -> list[tuple[int, CapWalks]] | None:
     """Each serving class's walks within its horizon (see the module), on one grid of
     ``steps`` steps over the longest horizon, coarser within the memory cap, never

@@ -2,11 +2,17 @@
 
 Rows: every task covered once (dual pi_j), at most ``|c|`` routes of class c (mu_c).
 Columns: one per task that leaves it out, at a price, and the walks (repeats counted).
+Optionally, rows over the legs the walks fly (:class:`LegRows`: the arc model's cuts,
+:mod:`mdcopt.models.arcs.walk_cuts`), a walk's coefficient in one the sum of its legs'.
 Whatever the duals, :func:`dual_bound` turns them into a proven bound once the least
 reduced cost of each class's routes is known (``paper/exact.md``, section 4).
 """
 
 from __future__ import annotations
+
+import itertools
+from collections import defaultdict
+from dataclasses import dataclass, field
 
 import highspy
 import numpy as np
@@ -16,6 +22,92 @@ from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import ClassData, route_usable
 from mdcopt.models.routes.labeling import Route, route_of
 from mdcopt.models.routes.master import Slot, quiet_highs, run_lp, solve_master
+
+
+@dataclass(frozen=True)
+class LegRows:
+    """Rows ``lower_k <= sum over legs of coef_k(c, a, b) x_cab <= upper_k`` over the legs
+    of every plan (node 0 is a class's depot, node b + 1 its local task b), that every
+    plan's legs keep: in the walk LP a walk's coefficient is the sum over the legs it
+    flies, so that a plan's routes keep them too.
+
+    Parameters
+    ----------
+    lower, upper
+        Each row's bounds (``-inf``/``inf`` where it has none).
+    entries
+        Per class, the arrays (row, a, b, coef) of its nonzero coefficients.
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    entries: list[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64],
+                        NDArray[np.float64]]]
+    _by_leg: list[dict[tuple[int, int], list[tuple[int, float]]]] = field(
+        init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        by_leg: list[dict[tuple[int, int], list[tuple[int, float]]]] = []
+        for rows, a, b, coef in self.entries:
+            legs: dict[tuple[int, int], list[tuple[int, float]]] = defaultdict(list)
+            for k, i, j, v in zip(rows.tolist(), a.tolist(), b.tolist(), coef.tolist(),
+                                  strict=True):
+                legs[i, j].append((k, v))
+            by_leg.append(dict(legs))
+        object.__setattr__(self, "_by_leg", by_leg)
+
+    @property
+    def count(self) -> int:
+        """Rows."""
+        return int(self.lower.size)
+
+    def column(self, c: int, walk: list[int]) -> dict[int, float]:
+        """Row -> coefficient of the walk of class c (local tasks, from and to the depot)."""
+        nodes = [0, *(b + 1 for b in walk), 0]
+        out: dict[int, float] = defaultdict(float)
+        legs = self._by_leg[c]
+        for leg in itertools.pairwise(nodes):
+            for k, v in legs.get(leg, ()):
+                out[k] += v
+        return out
+
+    def prices(self, c: int, y: NDArray[np.float64], size: int) -> NDArray[np.float64]:
+        """``(size + 1, size + 1)``: per leg a -> b of class c, ``sum_k y_k coef_k``,
+        what the rows' duals ``y`` take off the leg's reduced cost."""
+        rows, a, b, coef = self.entries[c]
+        out = np.zeros((size + 1, size + 1))
+        np.add.at(out, (a, b), y[rows] * coef)
+        return out
+
+    def term(self, y: NDArray[np.float64]) -> float:
+        """``sum_k min(y_k lower_k, y_k upper_k)``: at most ``y`` times the rows of any
+        plan that keeps them (-inf when a dual points at a missing bound)."""
+        with np.errstate(invalid="ignore"):
+            low, up = y * self.lower, y * self.upper
+        return float(np.where(y == 0.0, 0.0, np.minimum(low, up)).sum())
+
+
+def no_leg_rows(classes: int) -> LegRows:
+    """No rows over the legs (the walk LP of the task and class rows alone)."""
+    empty = np.zeros(0, dtype=np.int64)
+    return LegRows(np.zeros(0), np.zeros(0),
+                   [(empty, empty, empty, np.zeros(0)) for _ in range(classes)])
+
+
+@dataclass(frozen=True)
+class WalkDuals:
+    """The walk LP's duals: tasks' ``pi``, classes' ``mu`` (clipped to <= 0) and the
+    leg rows' ``legs``."""
+
+    pi: NDArray[np.float64]
+    mu: NDArray[np.float64]
+    legs: NDArray[np.float64]
+
+    def toward(self, other: WalkDuals, alpha: float) -> WalkDuals:
+        """``alpha * self + (1 - alpha) * other`` (each sign kept: both keep it)."""
+        return WalkDuals(alpha * self.pi + (1.0 - alpha) * other.pi,
+                         alpha * self.mu + (1.0 - alpha) * other.mu,
+                         alpha * self.legs + (1.0 - alpha) * other.legs)
 
 
 class WalkLP:
@@ -32,48 +124,71 @@ class WalkLP:
         The price of a task left out (in the objective's units).
     budget
         Each solve's time limit.
+    leg_rows
+        Rows over the walks' legs (none by default).
     """
 
-    def __init__(self, n: int, sizes: list[int], out_cost: float, budget: TimeBudget):
+    def __init__(self, n: int, sizes: list[int], out_cost: float, budget: TimeBudget,
+                 leg_rows: LegRows | None = None):
         self.n, self.budget = n, budget
+        self.rows = leg_rows or no_leg_rows(len(sizes))
         self.h = quiet_highs(budget)
         inf = highspy.kHighsInf
-        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf)])
-        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float)])
+        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf),
+                                np.maximum(self.rows.lower, -inf)])
+        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float),
+                                np.minimum(self.rows.upper, inf)])
         self.h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
                        np.array([], dtype=np.int32), np.array([]))
-        rows = np.arange(n, dtype=np.int32)
-        self.h.addCols(n, np.full(n, out_cost), np.zeros(n), np.full(n, inf), n, rows, rows,
+        tasks = np.arange(n, dtype=np.int32)
+        self.h.addCols(n, np.full(n, out_cost), np.zeros(n), np.full(n, inf), n, tasks, tasks,
                        np.ones(n))
         self.known: set[tuple[int, tuple[int, ...]]] = set()
 
-    def add(self, c: int, tasks: NDArray[np.intp], cost: float = 0.0) -> bool:
-        """A walk of class c over instance tasks ``tasks`` at ``cost``; False if known."""
+    def add(self, c: int, tasks: NDArray[np.intp], cost: float = 0.0,
+            walk: list[int] | None = None) -> bool:
+        """A walk of class c over instance tasks ``tasks`` at ``cost``; False if known.
+        With leg rows, ``walk`` is the same walk in the class's local tasks."""
         key = (c, tuple(int(j) for j in tasks))
         if key in self.known:
             return False
         self.known.add(key)
         rows, counts = np.unique(np.asarray(tasks, dtype=np.int64), return_counts=True)
         index = np.append(rows, self.n + c).astype(np.int32)
-        self.h.addCol(cost, 0.0, highspy.kHighsInf, index.size, index,
-                      np.append(counts, 1).astype(float))
+        values = np.append(counts, 1).astype(float)
+        if self.rows.count:
+            assert walk is not None, "a walk LP with leg rows needs the local walk"
+            legs = self.rows.column(c, walk)
+            first = self.n + len(self.rows.entries)
+            index = np.append(index, [first + k for k in legs]).astype(np.int32)
+            values = np.append(values, list(legs.values()))
+        self.h.addCol(cost, 0.0, highspy.kHighsInf, index.size, index, values)
         return True
 
     def solve(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """(the LP's value, task duals, class duals clipped to <= 0)."""
+        value = self.solve_duals()
+        return value[0], value[1].pi, value[1].mu
+
+    def solve_duals(self) -> tuple[float, WalkDuals]:
+        """(the LP's value, its duals)."""
         run_lp(self.h, self.budget, "walk LP")
         y = np.asarray(self.h.getSolution().row_dual)
-        return (float(self.h.getInfo().objective_function_value), y[:self.n],
-                np.minimum(y[self.n:], 0.0))
+        first = self.n + len(self.rows.entries)
+        return (float(self.h.getInfo().objective_function_value),
+                WalkDuals(y[:self.n], np.minimum(y[self.n:first], 0.0), y[first:]))
 
 
 def dual_bound(pi: NDArray[np.float64], mu: NDArray[np.float64], sizes: list[int],
-               least: list[float]) -> float:
-    """``sum pi + sum_c |c| (mu_c + min(0, rho_c))``, for any duals with mu <= 0 and
-    rho_c at most the reduced cost of every route of class c: at most the cost of
-    every plan whose routes are among those (see the module)."""
-    return float(pi.sum() + sum(s * (u + min(0.0, r))
-                                for s, u, r in zip(sizes, mu.tolist(), least, strict=True)))
+               least: list[float], rows_term: float = 0.0) -> float:
+    """``sum pi + sum_c |c| (mu_c + min(0, rho_c))`` (plus ``rows_term``,
+    :meth:`LegRows.term` of the leg rows' duals), for any duals with mu <= 0 and rho_c
+    at most the reduced cost (leg rows' duals taken off) of every route of class c: at
+    most the cost of every plan whose routes are among those and that keeps the leg
+    rows (see the module)."""
+    return float(pi.sum() + rows_term
+                 + sum(s * (u + min(0.0, r))
+                       for s, u, r in zip(sizes, mu.tolist(), least, strict=True)))
 
 
 def plan_of_walks(classes: list[list[int]], datas: list[ClassData],
