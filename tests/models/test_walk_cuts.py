@@ -83,15 +83,21 @@ def _loop_with_cuts(ctx: SolveContext) -> ArcLoop:
     return loop
 
 
+def _worse_starts():
+    """Per test instance with a plan above the mean's optimum: the optimum, its plan,
+    and a context holding the worse plan."""
+    for kind, seed in _cases():
+        optimum, plan = _truth(kind, seed)
+        ctx = _worse_start(kind, seed, optimum)
+        if ctx is not None:
+            yield optimum, plan, ctx
+
+
 def test_bound_never_passes_the_optimum_and_bars_no_better_plan():
     # From a plan above the mean's optimum: the bound is at most the optimum, and no
     # route of the optimum flies a leg it bars.
     checked = rows = barred = 0
-    for kind, seed in _cases():
-        optimum, plan = _truth(kind, seed)
-        ctx = _worse_start(kind, seed, optimum)
-        if ctx is None:
-            continue
+    for optimum, plan, ctx in _worse_starts():
         loop = _loop_with_cuts(ctx)
         if ctx.gap_closed:
             continue
@@ -156,11 +162,7 @@ def test_solve_with_the_walk_lp_proves_the_brute_force_optimum(monkeypatch):
     monkeypatch.setattr(driver, "WALK_CUTS_AFTER_S", 0.0)
     monkeypatch.setattr(driver, "WALK_CUTS_LEFT_S", 0.0)
     ran = 0
-    for kind, seed in _cases():
-        optimum, _ = _truth(kind, seed)
-        ctx = _worse_start(kind, seed, optimum)
-        if ctx is None:
-            continue
+    for optimum, _, ctx in _worse_starts():
         outcome = solve_arcs(ctx)
         assert outcome.closed
         assert ctx.value_s == pytest.approx(optimum, rel=1e-9)

@@ -36,6 +36,11 @@ for the improving solutions HiGHS reported on the way
    (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4). A class late in
    :data:`LATE_SOLUTIONS` integer optima gets its deadlines as time flows, for it alone
    (:meth:`ArcLoop._flow_late_classes`).
+4. **The walk LP over the cuts.** For ``avg``, a loop still open after
+   :data:`WALK_CUTS_AFTER_S` runs the timed walk LP with the model's cuts as rows once
+   (:mod:`mdcopt.models.arcs.walk_cuts`): its bound is the root's, and the legs its
+   reduced costs bar go to 0 in every branch, as the root's fixing. The integer solve
+   running then is cut short there; the solves of the first minute are the same.
 
 A solve that ends with a status the loop does not expect (neither optimal, infeasible
 nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
@@ -533,10 +538,12 @@ class ArcLoop:
         to 0 in every branch."""
         self.walk_cuts_run = True
         ctx = self.ctx
+        # Stopped once its LP falls to the bound the loop has: it could not lift it.
         found = walk_cut_bound(ctx, self.model, self.data,
-                               WALK_CUTS_TIME_SHARE * ctx.budget.left_s())
+                               WALK_CUTS_TIME_SHARE * ctx.budget.left_s(), ctx.bound_s)
         if found is None:
-            ctx.note("walk LP with the arc model's cuts: no bound (grid or time)")
+            ctx.note("walk LP with the arc model's cuts: no bound (no grid in memory, no round "
+                     "in time, or its LP fell to the solve's bound)")
             return
         self.raise_root(found.bound_s, "walk LP with the arc model's cuts")
         index = {arc: i for i, arc in enumerate(self.arcs)}

@@ -109,12 +109,13 @@ class WalkCutBound:
 
 
 def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelData,
-                   share_s: float) -> WalkCutBound | None:
+                   share_s: float, useful_above_s: float = -math.inf) -> WalkCutBound | None:
     """The walk LP over the model's cuts (see the module) within ``share_s`` of the
     time left, on the timed route bound's coarse grid, its first walks the best plan's
-    routes; None where the grid does not fit in memory or no round ended. Needs a
-    plan, the mean, no drops and real legs (the classes of ``data`` are then the
-    UAV classes)."""
+    routes; None where the grid does not fit in memory, no round ended, or the LP's
+    value fell to ``useful_above_s`` (then no bound of its own could pass that, and
+    the rounds stop there). Needs a plan, the mean, no drops and real legs (the
+    classes of ``data`` are then the UAV classes)."""
     assert ctx.routes is not None and ctx.objective == "avg" and not ctx.shortened
     classes, datas = data.classes, data.datas
     walks = grid_walks(ctx, datas, GRID_STEPS[0])
@@ -124,7 +125,8 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
     lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget,
                 leg_rows(model, [d.size for d in datas]))
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m,
-                         source="walk LP with the arc model's cuts", smoothing=SMOOTHING)
+                         source="walk LP with the arc model's cuts", smoothing=SMOOTHING,
+                         useful_above=useful_above_s)
     for c, uavs in enumerate(classes):
         local = datas[c].local_of()
         for i in uavs:
@@ -132,8 +134,8 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
                 rounds.add(c, [local[j] for j in ctx.routes[i]])
     with contextlib.suppress(TimeUp):
         rounds.run(walks, budget)
-    if rounds.duals is None:
-        return None
+    if rounds.duals is None or rounds.value <= rounds.useful_above:
+        return None  # no round ended, or its LP fell to the bound the solve has
     barred: list[tuple[int, NDArray[np.bool_]]] = []
     with contextlib.suppress(TimeUp):
         barred = [(b.c, barred_by(datas[b.c], b, ctx.value_s, rounds))

@@ -170,7 +170,11 @@ class TimedRounds:
     With ``smoothing`` alpha > 0 each round prices at ``alpha`` times the best bound's
     duals plus ``1 - alpha`` times the LP's (Wentges' smoothing: the LP's duals jump
     between rounds, the mix converges in fewer), and at the LP's own where the mix
-    finds no walk; any duals give a bound (:func:`dual_bound`)."""
+    finds no walk; any duals give a bound (:func:`dual_bound`).
+
+    The LP's value bounds every bound its duals can give from above (the full LP's
+    optimum is at most the restricted one's), so once it is at most ``useful_above``
+    the rounds stop: no bound of theirs could pass it."""
 
     ctx: SolveContext
     datas: list[ClassData]
@@ -178,7 +182,10 @@ class TimedRounds:
     weight: float
     source: str = "timed route LP"
     smoothing: float = 0.0
+    useful_above: float = -np.inf
     best: float = -np.inf
+    value: float = np.inf
+    """The LP's last value."""
     given: list[tuple[int, list[int]]] = field(default_factory=list)
     duals: tuple[WalkDuals, list[float]] | None = None
     """The duals of the best bound and each class's least reduced cost there."""
@@ -204,7 +211,9 @@ class TimedRounds:
             for first in np.flatnonzero(w.starts).tolist():
                 self.add(c, [first])
         for _ in range(MAX_ROUNDS):
-            _, duals = self.lp.solve_duals()
+            self.value, duals = self.lp.solve_duals()
+            if self.value <= self.useful_above:
+                return
             added = 0
             if self.smoothing > 0.0 and self.duals is not None:
                 added = self._price(walks, self.duals[0].toward(duals, self.smoothing), budget)
