@@ -112,7 +112,7 @@ def test_bound_never_passes_the_optimum_and_bars_no_better_plan():
                     assert not any(legs[local[a], local[b]]
                                    for a, b in itertools.pairwise(plan[i]))
                 barred += int(legs.sum())
-        rows += leg_rows(loop.model, [d.size for d in loop.data.datas]).count
+        rows += leg_rows(loop.model, len(loop.data.datas)).count
         checked += 1
     assert checked >= 3 and rows > 0  # not vacuous
     print(checked, rows, barred)
@@ -123,10 +123,9 @@ def test_rows_are_the_families_every_plan_keeps():
     instance = _instance("shared", 1)
     ctx = SolveContext.create(instance, "avg", 30.0)
     loop = _loop_with_cuts(ctx)
-    sizes = [d.size for d in loop.data.datas]
     expected = sum(sum(1 for con in loop.model.component(name).values() if con.active)
                    for name in ROW_FAMILIES if loop.model.component(name) is not None)
-    assert leg_rows(loop.model, sizes).count == expected > 0
+    assert leg_rows(loop.model, len(loop.data.datas)).count == expected > 0
 
 
 def _context_at(t: list[float], limit_s: float) -> SolveContext:

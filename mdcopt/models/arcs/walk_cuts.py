@@ -52,13 +52,12 @@ SMOOTHING = 0.7
 105 rounds, 51 s at 0.7; 98 at 0.85; the same bound, 123.323."""
 
 
-def leg_rows(model: pyo.ConcreteModel, sizes: list[int]) -> LegRows:
-    """The rows of :data:`ROW_FAMILIES` in ``model`` over its legs ``x[c, a, b]``
-    (``sizes``: each class's tasks); a row over anything but legs is left out (a
-    relaxation)."""
+def leg_rows(model: pyo.ConcreteModel, classes: int) -> LegRows:
+    """The rows of :data:`ROW_FAMILIES` in ``model`` over its legs ``x[c, a, b]`` of
+    its ``classes`` classes; a row over anything but legs is left out (a relaxation)."""
     lower: list[float] = []
     upper: list[float] = []
-    entries: list[list[tuple[int, int, int, float]]] = [[] for _ in sizes]
+    entries: list[list[tuple[int, int, int, float]]] = [[] for _ in range(classes)]
     for name in ROW_FAMILIES:
         component = model.component(name)
         for con in () if component is None else component.values():
@@ -123,7 +122,7 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
         return None
     budget = ctx.budget.share(share_s)
     lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget,
-                leg_rows(model, [d.size for d in datas]))
+                leg_rows(model, len(datas)))
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m,
                          source="walk LP with the arc model's cuts", smoothing=SMOOTHING,
                          useful_above=useful_above_s)
