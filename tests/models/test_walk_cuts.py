@@ -151,7 +151,9 @@ def test_loop_cuts_the_integer_solve_short_for_the_walk_lp_only_when_it_will_run
     assert loop._integer_budget() is loop.ctx.budget
     loop.walk_cuts_run = True
     assert not loop._walk_cuts_due(0.0)
-    short = ArcLoop(_context_at(t := [50.0], driver.WALK_CUTS_AFTER_S + 100.0))
+    t[0] = 0.0
+    short = ArcLoop(_context_at(t, driver.WALK_CUTS_AFTER_S + 100.0))
+    t[0] = 50.0
     assert not short._walk_cuts_due(1e9)  # too little left at the time: never
     assert short._integer_budget() is short.ctx.budget
 

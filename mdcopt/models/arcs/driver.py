@@ -546,13 +546,11 @@ class ArcLoop:
                      "in time, or its LP fell to the solve's bound)")
             return
         self.raise_root(found.bound_s, "walk LP with the arc model's cuts")
-        index = {arc: i for i, arc in enumerate(self.arcs)}
+        index = self.model.leg_index
         new = np.zeros(len(self.legs), dtype=bool)
         for c, legs in found.barred:
-            for a, b in np.argwhere(legs).tolist():
-                i = index.get((c, a + 1, b + 1))
-                if i is not None:
-                    new[i] = True
+            mine = (index.cls == c) & (index.tail != DEPOT) & (index.head != DEPOT)
+            new[mine] = legs[index.tail[mine] - 1, index.head[mine] - 1]
         new &= ~self.shut
         self._shut(new, ctx.value_s)
         self.shut |= new

@@ -138,5 +138,5 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
     barred: list[tuple[int, NDArray[np.bool_]]] = []
     with contextlib.suppress(TimeUp):
         barred = [(b.c, barred_by(datas[b.c], b, ctx.value_s, rounds))
-                  for b in bounded_legs(ctx, datas, rounds)]
+                  for b in bounded_legs(ctx, datas, rounds, walks)]
     return WalkCutBound(rounds.best, barred)

@@ -249,7 +249,8 @@ def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
     ``ctx.barred`` (on the coarse grid: any grid is a relaxation). Returns each
     class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`) and
     least reduced cost through each leg."""
-    out = bounded_legs(ctx, datas, rounds)
+    walks = grid_walks(ctx, datas, GRID_STEPS[0])
+    out = [] if walks is None else bounded_legs(ctx, datas, rounds, walks)
     if not out:
         return []
     legs = tuple(barred_by(datas[b.c], b, ctx.value_s, rounds) for b in out)
@@ -260,13 +261,12 @@ def bar_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
     return out
 
 
-def bounded_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds
-                 ) -> list[Bounded]:
-    """Each class's coarse walks with their completion bounds (:meth:`CapWalks.ahead`)
+def bounded_legs(ctx: SolveContext, datas: list[ClassData], rounds: TimedRounds,
+                 walks: list[tuple[int, CapWalks]]) -> list[Bounded]:
+    """Each class's ``walks`` with their completion bounds (:meth:`CapWalks.ahead`)
     and least reduced cost through each leg, at the best bound's duals (none without
     them); within :data:`BAR_TIME_SHARE` of the time left."""
-    walks = grid_walks(ctx, datas, GRID_STEPS[0])
-    if rounds.duals is None or walks is None or ctx.gap_closed:
+    if rounds.duals is None or ctx.gap_closed:
         return []
     at = rounds.duals[0]
     budget = ctx.budget.share(BAR_TIME_SHARE * ctx.budget.left_s())

@@ -132,12 +132,11 @@ class WalkLP:
                  leg_rows: LegRows | None = None):
         self.n, self.budget = n, budget
         self.rows = leg_rows or no_leg_rows(len(sizes))
+        self.first_leg_row = n + len(sizes)
         self.h = quiet_highs(budget)
         inf = highspy.kHighsInf
-        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf),
-                                np.maximum(self.rows.lower, -inf)])
-        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float),
-                                np.minimum(self.rows.upper, inf)])
+        lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf), self.rows.lower])
+        upper = np.concatenate([np.ones(n), np.array(sizes, dtype=float), self.rows.upper])
         self.h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),
                        np.array([], dtype=np.int32), np.array([]))
         tasks = np.arange(n, dtype=np.int32)
@@ -159,22 +158,21 @@ class WalkLP:
         if self.rows.count:
             assert walk is not None, "a walk LP with leg rows needs the local walk"
             legs = self.rows.column(c, walk)
-            first = self.n + len(self.rows.entries)
-            index = np.append(index, [first + k for k in legs]).astype(np.int32)
+            index = np.append(index, [self.first_leg_row + k for k in legs]).astype(np.int32)
             values = np.append(values, list(legs.values()))
         self.h.addCol(cost, 0.0, highspy.kHighsInf, index.size, index, values)
         return True
 
     def solve(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """(the LP's value, task duals, class duals clipped to <= 0)."""
-        value = self.solve_duals()
-        return value[0], value[1].pi, value[1].mu
+        value, duals = self.solve_duals()
+        return value, duals.pi, duals.mu
 
     def solve_duals(self) -> tuple[float, WalkDuals]:
         """(the LP's value, its duals)."""
         run_lp(self.h, self.budget, "walk LP")
         y = np.asarray(self.h.getSolution().row_dual)
-        first = self.n + len(self.rows.entries)
+        first = self.first_leg_row
         return (float(self.h.getInfo().objective_function_value),
                 WalkDuals(y[:self.n], np.minimum(y[self.n:first], 0.0), y[first:]))
 
