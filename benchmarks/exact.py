@@ -104,6 +104,7 @@ def run_cells(args: argparse.Namespace) -> None:
             gaps.append(result.gap if result.gap is not None else 1.0)
             if args.verbose:
                 print("  " + row(f"{label_of(cell)} s{seed}", result, times[-1]), flush=True)
+                print(f"    message: {result.message}", flush=True)
         print(f"{label_of(cell):<32} {proven:>4}/{len(seeds):<3} {statistics.median(times):9.1f} "
               f"{max(times):8.1f} {100 * max(gaps):9.3f}%", flush=True)
 
@@ -119,7 +120,8 @@ def main() -> None:
     parser.add_argument("--seeds", default="0-29")
     parser.add_argument("--time-limit", type=float, default=60.0)
     add_scenario_options(parser)
-    parser.add_argument("--verbose", action="store_true", help="one line per scenario")
+    parser.add_argument("--verbose", action="store_true",
+                        help="a line per scenario, and its message")
     args = parser.parse_args()
     if args.cells:
         run_cells(args)

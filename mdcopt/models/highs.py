@@ -190,15 +190,21 @@ class BoundStop:
         highs = getattr(opt, "_solver_model", None)
         self.active = getattr(highs, "cbMipInterrupt", None) is not None
         if self.active:
-            import highspy
-
-            self._mip_poll = highspy.cb.HighsCallbackType.kCallbackMipInterrupt
             interrupt_conditions(highs).append(self._reached)
 
     def _reached(self, event: Any) -> bool:
-        # Only a MIP's poll carries a MIP dual bound; a simplex or IPM poll does not.
-        return (event.callback_type == self._mip_poll
-                and float(event.data_out.mip_dual_bound) >= self.at_least)
+        dual = mip_dual_bound(event)
+        return dual is not None and dual >= self.at_least
+
+
+def mip_dual_bound(event: Any) -> float | None:
+    """The MIP dual bound of an interrupt callback's event; None for a simplex or IPM
+    poll, which carries none."""
+    import highspy
+
+    if event.callback_type != highspy.cb.HighsCallbackType.kCallbackMipInterrupt:
+        return None
+    return float(event.data_out.mip_dual_bound)
 
 
 class ImprovingSolutions:

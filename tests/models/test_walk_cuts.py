@@ -1,12 +1,18 @@
 """The walk LP over the arc model's cuts: its leg rows price walks as its columns say,
-its bound never passes the optimum, the legs it bars are flown by no better plan, and
-the arc loop runs it once, late, without changing what it proves."""
+its bound never passes the optimum, the legs it bars are flown by no better plan, it
+gives the same beside the loop as in line, and the arc loop runs it once without
+changing what it proves."""
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import itertools
+import math
+import time
+from types import SimpleNamespace
 
+import highspy
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,7 +20,15 @@ from hypothesis import strategies as st
 
 from mdcopt.models.arcs import driver
 from mdcopt.models.arcs.driver import ArcLoop, solve_arcs
-from mdcopt.models.arcs.walk_cuts import ROW_FAMILIES, leg_rows, walk_cut_bound
+from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun
+from mdcopt.models.arcs.walk_cuts import (
+    ROW_FAMILIES,
+    WalkCutBound,
+    WalkCutJob,
+    leg_rows,
+    run_job,
+    walk_cut_job,
+)
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import class_data, route_cost_s, uav_classes
 from mdcopt.models.context import SolveContext
@@ -102,9 +116,10 @@ def test_bound_never_passes_the_optimum_and_bars_no_better_plan():
         if ctx.gap_closed:
             continue
         worse = ctx.value_s
-        found = walk_cut_bound(ctx, loop.model, loop.data, 30.0)
+        found = run_job(walk_cut_job(ctx, loop.model, loop.data, 30.0))
         assert found is not None
         assert found.bound_s <= optimum * (1 + 1e-9) + 1e-9
+        assert found.below_s == pytest.approx(worse, rel=1e-12)
         if worse > optimum * (1 + 1e-6):
             for c, legs in found.barred:
                 local = loop.data.datas[c].local_of()
@@ -129,7 +144,7 @@ def test_rows_are_the_families_every_plan_keeps():
 
 
 def _context_at(t: list[float], limit_s: float) -> SolveContext:
-    """A context on a clock the test sets (``t[0]``), with SC-MDC-TA-strict's plan."""
+    """A context on a clock the test sets (``t[0]``), with a plan worse than the optimum."""
     instance = _instance("shared", 2)
     ctx = SolveContext.create(instance, "avg", limit_s)
     ctx.budget = TimeBudget(limit_s, clock=lambda: t[0])
@@ -140,28 +155,71 @@ def _context_at(t: list[float], limit_s: float) -> SolveContext:
     return ctx
 
 
-def test_loop_cuts_the_integer_solve_short_for_the_walk_lp_only_when_it_will_run():
+def test_walk_lp_starts_once_with_enough_time_left(monkeypatch):
+    monkeypatch.setattr(driver, "WALK_CUTS_RUN", InlineRun)
     t = [0.0]
     loop = ArcLoop(_context_at(t, 600.0))
-    t[0] = 50.0
-    assert not loop._walk_cuts_due(0.0)
-    assert loop._integer_budget().left_s() == pytest.approx(driver.WALK_CUTS_AFTER_S - 50.0)
-    t[0] = driver.WALK_CUTS_AFTER_S + 1.0
-    assert loop._walk_cuts_due(0.0)
-    assert loop._integer_budget() is loop.ctx.budget
-    loop.walk_cuts_run = True
-    assert not loop._walk_cuts_due(0.0)
+    t[0] = 600.0 - driver.WALK_CUTS_LEFT_S - 1.0
+    assert loop._walk_cuts_due()
+    loop._start_walk_cuts()
+    assert not loop._walk_cuts_due()  # once
     t[0] = 0.0
-    short = ArcLoop(_context_at(t, driver.WALK_CUTS_AFTER_S + 100.0))
-    t[0] = 50.0
-    assert not short._walk_cuts_due(1e9)  # too little left at the time: never
-    assert short._integer_budget() is short.ctx.budget
+    short = ArcLoop(_context_at(t, 600.0))
+    t[0] = 600.0 - driver.WALK_CUTS_LEFT_S + 1.0
+    assert not short._walk_cuts_due()  # too little left: it would not end in time
+    makespan = _context_at([0.0], 600.0)
+    makespan.objective = "makespan"
+    assert not ArcLoop(makespan)._walk_cuts_due()
 
 
-def test_solve_with_the_walk_lp_proves_the_brute_force_optimum(monkeypatch):
-    # Run at once, the walk LP's bound and bars leave the loop's proofs as they were.
-    monkeypatch.setattr(driver, "WALK_CUTS_AFTER_S", 0.0)
+def _found(bound_s: float) -> WalkCutBound:
+    return WalkCutBound(bound_s, math.inf, [])
+
+
+def _poll(dual: float | None) -> SimpleNamespace:
+    """An interrupt callback's event: a MIP poll with this dual bound, or a simplex one."""
+    kind = highspy.cb.HighsCallbackType
+    return SimpleNamespace(
+        callback_type=kind.kCallbackSimplexInterrupt if dual is None
+        else kind.kCallbackMipInterrupt,
+        data_out=SimpleNamespace(mip_dual_bound=0.0 if dual is None else dual))
+
+
+def test_integer_solve_stops_for_a_walk_bound_above_its_own(monkeypatch):
+    monkeypatch.setattr(driver, "WALK_CUTS_POLL_S", 0.0)
+    loop = ArcLoop(_context_at([0.0], 600.0))
+    assert not loop._walk_lifts(_poll(5.0))  # nothing started
+    loop.walk_found = _found(10.0)
+    assert not loop._walk_lifts(_poll(None))  # a simplex poll carries no MIP bound
+    assert not loop._walk_lifts(_poll(10.5))  # the solve knows more: let it run
+    assert loop._walk_lifts(_poll(9.5)) and loop.walk_stopped
+    loop._take_walk_cuts()
+    assert loop.walk_found is None and loop.root_bound == 10.0
+    assert loop.ctx.stats["arc_walk_cut_bound_s"] == 10.0
+
+
+class _LateRun(InlineRun):
+    """The job run at once, but ready only at the ``late``-th look: as a run beside
+    the loop whose result comes while an integer solve runs."""
+
+    late = 3
+
+    def __init__(self, job):
+        super().__init__(job)
+        self.looks = 0
+
+    def ready(self) -> bool:
+        self.looks += 1
+        return self.looks >= self.late
+
+
+@pytest.mark.parametrize("run", [InlineRun, _LateRun])
+def test_solve_with_the_walk_lp_proves_the_brute_force_optimum(monkeypatch, run):
+    # Started at once, the walk LP's bound and bars leave the loop's proofs as they were,
+    # also where its result stops an integer solve.
     monkeypatch.setattr(driver, "WALK_CUTS_LEFT_S", 0.0)
+    monkeypatch.setattr(driver, "WALK_CUTS_POLL_S", 0.0)
+    monkeypatch.setattr(driver, "WALK_CUTS_RUN", run)
     ran = 0
     for optimum, _, ctx in _worse_starts():
         outcome = solve_arcs(ctx)
@@ -171,3 +229,100 @@ def test_solve_with_the_walk_lp_proves_the_brute_force_optimum(monkeypatch):
             ran += 1
             assert ctx.stats["arc_walk_cut_bound_s"] <= optimum * (1 + 1e-9) + 1e-9
     assert ran >= 3
+
+
+class _DuringRun:
+    """A run whose result, a bound of the given value, comes while an integer solve runs."""
+
+    failure = None
+
+    def __init__(self, loop: ArcLoop, bound_s: float):
+        self.bound_s, self.inside = bound_s, False
+        solve = loop._solve_to_the_best_plan
+
+        def watched(budget):
+            self.inside = True
+            try:
+                return solve(budget)
+            finally:
+                self.inside = False
+
+        loop._solve_to_the_best_plan = watched
+
+    def ready(self) -> bool:
+        return self.inside
+
+    def take(self) -> WalkCutBound:
+        return _found(self.bound_s)
+
+    def close(self) -> None:
+        pass
+
+
+def test_integer_solve_stopped_for_the_walk_lp_is_no_failure(monkeypatch):
+    # A walk LP result of the optimum's value (a valid bound) comes while the first
+    # integer solve runs: that solve stops at its next MIP poll below it, is not
+    # counted against its branch, and the loop still proves the optimum.
+    monkeypatch.setattr(driver, "WALK_CUTS_POLL_S", 0.0)
+    stops = 0
+    for optimum, _, ctx in _worse_starts():
+        loop = ArcLoop(ctx)
+        loop.root()
+        if ctx.gap_closed:
+            continue
+        loop.walk_started = True
+        loop.walk_run = _DuringRun(loop, optimum * (1 - 1e-12))
+        with contextlib.suppress(TimeUp):
+            while loop.step():
+                pass
+        stops += loop.walk_stops
+        assert loop.outcome().closed
+        assert all(b.failures == 0 for b in loop.branches)
+        assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
+    assert stops >= 1
+
+
+def _job() -> WalkCutJob:
+    optimum, _ = _truth("shared", 2)
+    ctx = _worse_start("shared", 2, optimum)
+    assert ctx is not None
+    loop = _loop_with_cuts(ctx)
+    return walk_cut_job(ctx, loop.model, loop.data, 60.0)
+
+
+def _wait(run: BesideRun, limit_s: float = 120.0) -> None:
+    deadline = time.monotonic() + limit_s
+    while not run.ready():
+        assert time.monotonic() < deadline, "the child did not end"
+        time.sleep(0.05)
+
+
+def test_run_beside_gives_what_the_run_in_line_gives():
+    job = _job()
+    inline = InlineRun(job).take()
+    beside = BesideRun(job)
+    try:
+        _wait(beside)
+        found = beside.take()
+    finally:
+        beside.close()
+    assert beside.failure is None and inline is not None and found is not None
+    assert found.bound_s == pytest.approx(inline.bound_s, rel=1e-9)
+    assert [c for c, _ in found.barred] == [c for c, _ in inline.barred]
+    for (_, a), (_, b) in zip(found.barred, inline.barred, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_run_beside_that_fails_says_why_and_one_closed_ends_its_child():
+    job = _job()
+    broken = BesideRun(dataclasses.replace(job, routes=[[0, 0], *job.routes[1:]]))
+    try:
+        _wait(broken)
+        assert broken.take() is None
+    finally:
+        broken.close()
+    assert broken.failure is not None and "SolverError" in broken.failure
+    running = BesideRun(dataclasses.replace(job, share_s=600.0))
+    folder = running._job.parent
+    running.close()
+    assert running.ready() and not folder.exists()

@@ -36,11 +36,13 @@ for the improving solutions HiGHS reported on the way
    (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4). A class late in
    :data:`LATE_SOLUTIONS` integer optima gets its deadlines as time flows, for it alone
    (:meth:`ArcLoop._flow_late_classes`).
-4. **The walk LP over the cuts.** For ``avg``, a loop still open after
-   :data:`WALK_CUTS_AFTER_S` runs the timed walk LP with the model's cuts as rows once
-   (:mod:`mdcopt.models.arcs.walk_cuts`): its bound is the root's, and the legs its
-   reduced costs bar go to 0 in every branch, as the root's fixing. The integer solve
-   running then is cut short there; the solves of the first minute are the same.
+4. **The walk LP over the cuts.** For ``avg``, with :data:`WALK_CUTS_LEFT_S` left
+   after the root, the timed walk LP with the root's cuts as rows
+   (:mod:`mdcopt.models.arcs.walk_cuts`) starts on a second core, beside the loop
+   (:mod:`mdcopt.models.arcs.walk_cut_run`). When it ends, its bound is the root's,
+   and the legs its reduced costs bar go to 0 in every branch, as the root's fixing;
+   an integer solve whose own bound is still below the walk LP's is stopped then, to
+   start again on the legs left (:meth:`ArcLoop._walk_lifts`).
 
 A solve that ends with a status the loop does not expect (neither optimal, infeasible
 nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
@@ -50,7 +52,8 @@ fails three times is given up, and then nothing is claimed for it.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
@@ -82,7 +85,8 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
-from mdcopt.models.arcs.walk_cuts import walk_cut_bound
+from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, second_core
+from mdcopt.models.arcs.walk_cuts import WalkCutBound, WalkCutJob, walk_cut_job
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import BINDING_SHARE, deadlines_bind
 from mdcopt.models.context import Outcome, SolveContext
@@ -90,7 +94,9 @@ from mdcopt.models.highs import (
     BoundStop,
     ImprovingSolutions,
     exact_highs,
+    interrupt_conditions,
     lp_reduced_costs,
+    mip_dual_bound,
     primal_values,
     solve_appsi,
 )
@@ -124,16 +130,16 @@ FIXING_RTOL = 1e-5
 best plan's value: the bound of a plan through the LP's duals holds up to HiGHS's
 tolerances (1e-7 on each reduced cost, 1e-9 on the rows), summed over a plan's legs."""
 
-WALK_CUTS_AFTER_S = 60.0
-"""Seconds into the solve after which a loop still open runs the walk LP over its cuts
-once (:meth:`ArcLoop._walk_cuts`); the integer solve running then is cut short there
-(and solved again after). Most solves end before; so those keep every step they had."""
-
 WALK_CUTS_LEFT_S = 240.0
-"""Seconds that must be left then for it to run."""
+"""Seconds that must be left after the root for the walk LP over the cuts to start
+(:meth:`ArcLoop._start_walk_cuts`); it may take all of them. Its column generation
+took 50-130 s on the centre cell, so a shorter solve would not see its end."""
 
-WALK_CUTS_TIME_SHARE = 0.25
-"""Share of the time left that it may take."""
+WALK_CUTS_RUN: Callable[[WalkCutJob], WalkCutRun] = BesideRun
+"""How the walk LP over the cuts runs: beside the loop, in a process of its own."""
+
+WALK_CUTS_POLL_S = 0.5
+"""Seconds between two looks, from an integer solve's callback, at whether it ended."""
 
 TIME_FLOW_GAP_SHARE = 0.25
 """Share of the root LP's gap to the best plan the time flows must close to stay in."""
@@ -223,7 +229,12 @@ class ArcLoop:
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
-        self.walk_cuts_run = False  # the walk LP over the cuts has run (_walk_cuts)
+        self.walk_run: WalkCutRun | None = None  # the walk LP over the cuts, while it runs
+        self.walk_started = False
+        self.walk_found: WalkCutBound | None = None  # its result, until the loop takes it
+        self.walk_next_poll = 0.0  # monotonic time of the next look from a callback
+        self.walk_stopped = False  # the integer solve running was stopped for it
+        self.walk_stops = 0  # integer solves stopped for it
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
         # Legs at an upper bound of 0 in every branch (barred, or fixed at the root), and
         # those at 0 now (with the fixings of the branch solved last).
@@ -491,8 +502,9 @@ class ArcLoop:
     # ----- branches ---------------------------------------------------------------------
     def step(self) -> bool:
         """One round on the open branch with the lowest bound; False when none is open."""
-        if self._walk_cuts_due(0.0):
-            self._walk_cuts()
+        if self._walk_cuts_due():
+            self._start_walk_cuts()
+        self._take_walk_cuts()
         if self.fixing is not None and self.ctx.value_s < self.fixing.upper_s:
             self._fix_below(self.ctx.value_s)  # a better plan: more legs can go
         for branch in self.branches:
@@ -521,30 +533,63 @@ class ArcLoop:
                 self._integer(branch)
         return True
 
-    def _walk_cuts_due(self, within_s: float) -> bool:
-        """Whether the walk LP over the cuts is to run within ``within_s`` from now: once,
-        for the mean with a plan on real legs, no drops, after :data:`WALK_CUTS_AFTER_S`
-        with :data:`WALK_CUTS_LEFT_S` left then."""
+    def _walk_cuts_due(self) -> bool:
+        """Whether the walk LP over the cuts is to start now: once, for the mean with a
+        plan on real legs, no drops, a second core and :data:`WALK_CUTS_LEFT_S` left."""
         ctx = self.ctx
-        if (self.walk_cuts_run or ctx.objective != "avg" or ctx.routes is None
-                or ctx.shortened or ctx.allow_drop or ctx.gap_closed):
-            return False
-        wait_s = max(0.0, WALK_CUTS_AFTER_S - ctx.budget.elapsed_s())
-        return wait_s <= within_s and ctx.budget.left_s() - wait_s >= WALK_CUTS_LEFT_S
+        return not (self.walk_started or ctx.objective != "avg" or ctx.routes is None
+                    or ctx.shortened or ctx.allow_drop or ctx.gap_closed
+                    or ctx.budget.left_s() < WALK_CUTS_LEFT_S
+                    or (WALK_CUTS_RUN is BesideRun and not second_core()))
 
-    def _walk_cuts(self) -> None:
-        """The walk LP over the model's cuts (:mod:`mdcopt.models.arcs.walk_cuts`): its
-        bound, proven for every number of routes, is the root's; the legs it bars go
-        to 0 in every branch."""
-        self.walk_cuts_run = True
+    def _start_walk_cuts(self) -> None:
+        """Start the walk LP over the model's cuts, with the time left; its rounds stop
+        once its LP falls to the loop's bound (it could not lift it then)."""
+        self.walk_started = True
         ctx = self.ctx
-        # Stopped once its LP falls to the bound the loop has: it could not lift it.
-        found = walk_cut_bound(ctx, self.model, self.data,
-                               WALK_CUTS_TIME_SHARE * ctx.budget.left_s(), ctx.bound_s)
-        if found is None:
-            ctx.note("walk LP with the arc model's cuts: no bound (no grid in memory, no round "
-                     "in time, or its LP fell to the solve's bound)")
+        job = walk_cut_job(ctx, self.model, self.data, ctx.budget.left_s(), ctx.bound_s)
+        self.walk_run = WALK_CUTS_RUN(job)
+        ctx.stats["arc_walk_cut_started_s"] = ctx.budget.elapsed_s()
+
+    def _walk_ready(self) -> bool:
+        """Whether the walk LP has a result for the loop (taken from its run if it
+        ended; a run that failed goes into the message)."""
+        run = self.walk_run
+        if run is not None and run.ready():
+            self.walk_found = run.take()
+            run.close()
+            self.walk_run = None
+            if run.failure is not None:
+                self.ctx.note(f"walk LP with the arc model's cuts: failed, {run.failure}")
+            elif self.walk_found is None:
+                self.ctx.note("walk LP with the arc model's cuts: no bound (no grid in "
+                              "memory, no round in time, or its LP fell to the loop's bound)")
+        return self.walk_found is not None
+
+    def _walk_lifts(self, event: Any) -> bool:
+        """An interrupt condition of the integer solves: the walk LP has ended with a
+        bound above the solve's own, which the solve would only climb to, on legs the
+        walk LP bars. Looks every :data:`WALK_CUTS_POLL_S` at most."""
+        dual = mip_dual_bound(event)
+        if dual is None or (self.walk_run is None and self.walk_found is None):
+            return False
+        now = time.monotonic()
+        if self.walk_found is None and now < self.walk_next_poll:
+            return False
+        self.walk_next_poll = now + WALK_CUTS_POLL_S
+        if self._walk_ready() and self.walk_found is not None \
+                and self.walk_found.bound_s > dual:
+            self.walk_stopped = True
+        return self.walk_stopped
+
+    def _take_walk_cuts(self) -> None:
+        """The walk LP's bound, proven for every number of routes, becomes the root's;
+        the legs it bars go to 0 in every branch."""
+        if not self._walk_ready():
             return
+        found, self.walk_found = self.walk_found, None
+        assert found is not None
+        ctx = self.ctx
         self.raise_root(found.bound_s, "walk LP with the arc model's cuts")
         index = self.model.leg_index
         new = np.zeros(len(self.legs), dtype=bool)
@@ -552,11 +597,14 @@ class ArcLoop:
             mine = (index.cls == c) & (index.tail != DEPOT) & (index.head != DEPOT)
             new[mine] = legs[index.tail[mine] - 1, index.head[mine] - 1]
         new &= ~self.shut
-        self._shut(new, ctx.value_s)
+        self._shut(new, found.below_s)
         self.shut |= new
-        ctx.stats.update(arc_walk_cut_bound_s=found.bound_s, arc_walk_cut_barred=int(new.sum()))
-        ctx.note(f"walk LP with the arc model's cuts: bound {found.bound_s:.6f}, "
-                 f"{int(new.sum())} more legs barred")
+        taken_s = ctx.budget.elapsed_s()
+        ctx.stats.update(arc_walk_cut_bound_s=found.bound_s,
+                         arc_walk_cut_barred=int(new.sum()), arc_walk_cut_taken_s=taken_s,
+                         arc_walk_cut_stops=self.walk_stops)
+        ctx.note(f"walk LP with the arc model's cuts: bound {found.bound_s:.6f} at "
+                 f"{taken_s:.1f} s, {int(new.sum())} more legs barred")
 
     def _integer(self, branch: Branch) -> None:
         self.set_relaxed(False)
@@ -568,9 +616,12 @@ class ArcLoop:
         if self.found is None:
             self.found = ImprovingSolutions(self.opt, self.legs)
             self.stop = BoundStop(self.opt)
+            highs = getattr(self.opt, "_solver_model", None)
+            if highs is not None:
+                interrupt_conditions(highs).append(self._walk_lifts)
         self.found.take()
-        budget = self._integer_budget()
-        res = self._solve_to_the_best_plan(budget)
+        self.walk_stopped = False
+        res = self._solve_to_the_best_plan(self.ctx.budget)
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
@@ -587,16 +638,10 @@ class ArcLoop:
             self.ctx.budget.check()
             if self._reached(branch):  # the stop ended it: closed in step()
                 self.stopped += 1
-            elif not (budget is not self.ctx.budget and budget.expired):
-                branch.failures += 1  # not cut short for the walk LP: a failure
-
-    def _integer_budget(self) -> TimeBudget:
-        """The solve's budget, cut short at :data:`WALK_CUTS_AFTER_S` where the walk LP
-        over the cuts is to run then."""
-        wait_s = WALK_CUTS_AFTER_S - self.ctx.budget.elapsed_s()
-        if wait_s > 0.0 and self._walk_cuts_due(wait_s):
-            return self.ctx.budget.share(wait_s)
-        return self.ctx.budget
+            elif self.walk_stopped:
+                self.walk_stops += 1
+            else:
+                branch.failures += 1  # not stopped for the walk LP: a failure
 
     def _solve_to_the_best_plan(self, budget: TimeBudget) -> Any:
         """The integer solve, stopped once its bound proves the best plan optimal within
@@ -680,6 +725,12 @@ class ArcLoop:
             added += new
         return added
 
+    def close(self) -> None:
+        """End the walk LP's run if it is still going."""
+        if self.walk_run is not None:
+            self.walk_run.close()
+            self.walk_run = None
+
     def outcome(self) -> Outcome:
         """Closed when every branch is; infeasible when they all closed without a plan."""
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
@@ -733,6 +784,8 @@ def solve_arcs(ctx: SolveContext) -> Outcome:
             pass
     except TimeUp:
         pass
+    finally:
+        loop.close()
     outcome = loop.outcome()
     ctx.note(f"arc model: {loop.rounds} integer solves ({loop.stopped} stopped at the best "
              f"plan), {loop.cuts} cuts, {loop.fixed} of {len(loop.legs)} legs fixed by the "

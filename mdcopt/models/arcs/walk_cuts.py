@@ -29,6 +29,8 @@ import pyomo.environ as pyo
 from numpy.typing import NDArray
 from pyomo.repn import generate_standard_repn
 
+from mdcopt.errors import SolverError
+from mdcopt.instance import Instance
 from mdcopt.models.arcs.model import ArcModelData
 from mdcopt.models.budget import TimeUp
 from mdcopt.models.context import SolveContext
@@ -101,16 +103,52 @@ def _arrays(entries: list[tuple[int, int, int, float]]
 @dataclass(frozen=True)
 class WalkCutBound:
     """The bound the walk LP over the cuts proved, and per class the legs between its
-    tasks (local order) that no plan below the best one flies."""
+    tasks (local order) that no plan below ``below_s`` (the best plan's value it was
+    given) flies."""
 
     bound_s: float
+    below_s: float
     barred: list[tuple[int, NDArray[np.bool_]]]
 
 
-def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelData,
-                   share_s: float, useful_above_s: float = -math.inf) -> WalkCutBound | None:
-    """The walk LP over the model's cuts (see the module) within ``share_s`` of the
-    time left, on the timed route bound's coarse grid, its first walks the best plan's
+@dataclass(frozen=True)
+class WalkCutJob:
+    """What the walk LP over the cuts needs, all of it picklable, so that it can run in
+    a process of its own (:mod:`mdcopt.models.arcs.walk_cut_run`): the problem, the
+    arc model's classes, its rows of :data:`ROW_FAMILIES`, the best plan, the seconds
+    it may take, and the bound below which its LP is of no use."""
+
+    instance: Instance
+    data: ArcModelData
+    rows: LegRows
+    routes: list[list[int]]
+    share_s: float
+    useful_above_s: float = -math.inf
+
+
+def walk_cut_job(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelData,
+                 share_s: float, useful_above_s: float = -math.inf) -> WalkCutJob:
+    """The job of the walk LP over the cuts ``model`` holds now, from the best plan of
+    ``ctx`` (the mean, no drops, real legs: the classes of ``data`` are the UAV
+    classes)."""
+    assert ctx.routes is not None and ctx.objective == "avg" and not ctx.shortened
+    return WalkCutJob(ctx.instance, data, leg_rows(model, len(data.datas)),
+                      [list(r) for r in ctx.routes], share_s, useful_above_s)
+
+
+def run_job(job: WalkCutJob) -> WalkCutBound | None:
+    """:func:`walk_cut_bound` of the job, in a solve context of its own whose budget is
+    the job's share and whose plan is the job's (scored by the evaluator again)."""
+    ctx = SolveContext.create(job.instance, "avg", job.share_s)
+    if not ctx.offer(job.routes, "the arc loop's best plan"):
+        raise SolverError("the walk LP over the cuts was given a plan that is not one")
+    return walk_cut_bound(ctx, job.rows, job.data, job.useful_above_s)
+
+
+def walk_cut_bound(ctx: SolveContext, rows: LegRows, data: ArcModelData,
+                   useful_above_s: float = -math.inf) -> WalkCutBound | None:
+    """The walk LP over the rows ``rows`` (see the module) within the budget of
+    ``ctx``, on the timed route bound's coarse grid, its first walks the best plan's
     routes; None where the grid does not fit in memory, no round ended, or the LP's
     value fell to ``useful_above_s`` (then no bound of its own could pass that, and
     the rounds stop there). Needs a plan, the mean, no drops and real legs (the
@@ -120,9 +158,8 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
     walks = grid_walks(ctx, datas, GRID_STEPS[0])
     if walks is None:
         return None
-    budget = ctx.budget.share(share_s)
-    lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget,
-                leg_rows(model, len(datas)))
+    budget = ctx.budget
+    lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget, rows)
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m,
                          source="walk LP with the arc model's cuts", smoothing=SMOOTHING,
                          useful_above=useful_above_s)
@@ -139,4 +176,4 @@ def walk_cut_bound(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelDa
     with contextlib.suppress(TimeUp):
         barred = [(b.c, barred_by(datas[b.c], b, ctx.value_s, rounds))
                   for b in bounded_legs(ctx, datas, rounds, walks)]
-    return WalkCutBound(rounds.best, barred)
+    return WalkCutBound(rounds.best, ctx.value_s, barred)

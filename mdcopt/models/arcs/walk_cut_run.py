@@ -1,0 +1,131 @@
+"""The walk LP over the arc model's cuts, run beside the arc loop in a process of its own.
+
+The loop's integer solves keep one core busy (HiGHS's MIP search is serial); on a
+machine with a second one, the walk LP's column generation
+(:func:`mdcopt.models.arcs.walk_cuts.run_job`) runs there while the loop goes on, and
+the loop takes its bound and barred legs when they come (``paper/exact.md``, section
+4). Run in line instead, it cost the scenarios it did not help its whole time (edge
+seed 5: 75 s to 231 s, measured).
+
+The child is a fresh interpreter running this module (``python -m``), not a fork: the
+parent holds HiGHS's threads, which a fork does not copy, and a ``multiprocessing``
+spawn would import the user's ``__main__`` again. It gets its own session, so a Ctrl-C
+at the terminal reaches the parent alone, which ends the child. Job and result travel
+as pickles through a private temporary directory (a result cannot fill a pipe); the
+result is written under another name and renamed, so a child killed while it writes
+leaves none.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Protocol
+
+import mdcopt
+from mdcopt.models.arcs.walk_cuts import WalkCutBound, WalkCutJob, run_job
+
+
+def second_core() -> bool:
+    """Whether this process may run on at least two cores."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    cores = len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)
+    return cores >= 2
+
+
+class WalkCutRun(Protocol):
+    """A run of a :class:`WalkCutJob` that the loop polls."""
+
+    failure: str | None
+    """Why the run gave nothing, if it failed (a line for the solve's message)."""
+
+    def ready(self) -> bool:
+        """Whether the run has ended (with a result, None, or a failure)."""
+        ...
+
+    def take(self) -> WalkCutBound | None:
+        """The result of a run that is :meth:`ready`."""
+        ...
+
+    def close(self) -> None:
+        """End the run (at once, if it is still going) and free what it holds."""
+        ...
+
+
+class InlineRun:
+    """The job run at once, in this process (for one core, and for tests)."""
+
+    def __init__(self, job: WalkCutJob):
+        self.failure: str | None = None
+        self._result = run_job(job)
+
+    def ready(self) -> bool:
+        return True
+
+    def take(self) -> WalkCutBound | None:
+        return self._result
+
+    def close(self) -> None:
+        pass
+
+
+class BesideRun:
+    """The job run in a child interpreter (see the module docstring)."""
+
+    def __init__(self, job: WalkCutJob):
+        self.failure: str | None = None
+        self._dir = tempfile.TemporaryDirectory(prefix="mdcopt-walk-cuts-")
+        folder = Path(self._dir.name)
+        self._job, self._out, self._err = (folder / "job.pickle", folder / "result.pickle",
+                                           folder / "stderr.txt")
+        self._job.write_bytes(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
+        # The child imports the same mdcopt as this process, wherever that came from.
+        env = dict(os.environ)
+        here = str(Path(mdcopt.__file__).resolve().parents[1])
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
+        with self._err.open("wb") as err:
+            self._child = subprocess.Popen(
+                [sys.executable, "-m", __name__, str(self._job), str(self._out)],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=env,
+                start_new_session=True)
+
+    def ready(self) -> bool:
+        return self._child.poll() is not None
+
+    def take(self) -> WalkCutBound | None:
+        if self._child.returncode == 0 and self._out.exists():
+            try:
+                result: WalkCutBound | None = pickle.loads(self._out.read_bytes())
+            except (OSError, EOFError, pickle.UnpicklingError) as exc:
+                self.failure = f"its result could not be read ({exc})"
+                return None
+            return result
+        lines = self._err.read_text(errors="replace").strip().splitlines()
+        self.failure = (f"its process ended with status {self._child.returncode}"
+                        + (f": {lines[-1]}" if lines else ""))
+        return None
+
+    def close(self) -> None:
+        if self._child.poll() is None:
+            self._child.kill()
+            self._child.wait()
+        self._dir.cleanup()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mdcopt.models.arcs.walk_cut_run JOB RESULT``: run the pickled job in
+    JOB and write its result to RESULT."""
+    job_path, out_path = map(Path, sys.argv[1:] if argv is None else argv)
+    job: WalkCutJob = pickle.loads(job_path.read_bytes())
+    part = out_path.with_suffix(".part")
+    part.write_bytes(pickle.dumps(run_job(job), protocol=pickle.HIGHEST_PROTOCOL))
+    os.replace(part, out_path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
