@@ -601,10 +601,10 @@ class ArcLoop:
         self.shut |= new
         taken_s = ctx.budget.elapsed_s()
         ctx.stats.update(arc_walk_cut_bound_s=found.bound_s,
-                         arc_walk_cut_barred=int(new.sum()), arc_walk_cut_taken_s=taken_s,
-                         arc_walk_cut_stops=self.walk_stops)
+                         arc_walk_cut_barred=int(new.sum()), arc_walk_cut_taken_s=taken_s)
+        stopped = ", the integer solve running then stopped" if self.walk_stopped else ""
         ctx.note(f"walk LP with the arc model's cuts: bound {found.bound_s:.6f} at "
-                 f"{taken_s:.1f} s, {int(new.sum())} more legs barred")
+                 f"{taken_s:.1f} s, {int(new.sum())} more legs barred{stopped}")
 
     def _integer(self, branch: Branch) -> None:
         self.set_relaxed(False)
@@ -728,6 +728,9 @@ class ArcLoop:
     def close(self) -> None:
         """End the walk LP's run if it is still going."""
         if self.walk_run is not None:
+            if not self.walk_run.ready():
+                self.ctx.note("walk LP with the arc model's cuts: still running when the "
+                              "arc model ended, stopped")
             self.walk_run.close()
             self.walk_run = None
 
@@ -735,6 +738,7 @@ class ArcLoop:
         """Closed when every branch is; infeasible when they all closed without a plan."""
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
                               arc_stopped_at_plan=self.stopped,
+                              arc_walk_cut_stops=self.walk_stops,
                               arc_fixed_legs=self.fixed,
                               arc_branch_fixed_legs=self.branch_fixed,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
