@@ -6,6 +6,7 @@ Every integer solve whose bound mdcopt reports as proven goes through
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Callable
@@ -200,11 +201,16 @@ class BoundStop:
 def mip_dual_bound(event: Any) -> float | None:
     """The MIP dual bound of an interrupt callback's event; None for a simplex or IPM
     poll, which carries none."""
-    import highspy
-
-    if event.callback_type != highspy.cb.HighsCallbackType.kCallbackMipInterrupt:
+    if event.callback_type != _mip_poll():
         return None
     return float(event.data_out.mip_dual_bound)
+
+
+@functools.cache
+def _mip_poll() -> Any:
+    import highspy
+
+    return highspy.cb.HighsCallbackType.kCallbackMipInterrupt
 
 
 class ImprovingSolutions:

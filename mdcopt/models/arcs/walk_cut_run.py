@@ -5,7 +5,8 @@ machine with a second one, the walk LP's column generation
 (:func:`mdcopt.models.arcs.walk_cuts.run_job`) runs there while the loop goes on, and
 the loop takes its bound and barred legs when they come (``paper/exact.md``, section
 4). Run in line instead, it cost the scenarios it did not help its whole time (edge
-seed 5: 75 s to 231 s, measured).
+seed 5: 75 s to 231 s, measured); beside, the loop ran 13-24 % slower while it ran (edge
+seed 21, alternating runs: the cores share their cache).
 
 The child is a fresh interpreter running this module (``python -m``), not a fork: the
 parent holds HiGHS's threads, which a fork does not copy, and a ``multiprocessing``

@@ -158,8 +158,8 @@ def walk_cut_bound(ctx: SolveContext, rows: LegRows, data: ArcModelData,
     walks = grid_walks(ctx, datas, GRID_STEPS[0])
     if walks is None:
         return None
-    budget = ctx.budget
-    lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, budget, rows)
+    lp = WalkLP(ctx.instance.n, [len(c) for c in classes], 2.0 * ctx.value_s, ctx.budget,
+                rows)
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m,
                          source="walk LP with the arc model's cuts", smoothing=SMOOTHING,
                          useful_above=useful_above_s)
@@ -169,7 +169,7 @@ def walk_cut_bound(ctx: SolveContext, rows: LegRows, data: ArcModelData,
             if ctx.routes[i]:
                 rounds.add(c, [local[j] for j in ctx.routes[i]])
     with contextlib.suppress(TimeUp):
-        rounds.run(walks, budget)
+        rounds.run(walks, ctx.budget)
     if rounds.duals is None or rounds.value <= rounds.useful_above:
         return None  # no round ended, or its LP fell to the bound the solve has
     barred: list[tuple[int, NDArray[np.bool_]]] = []
