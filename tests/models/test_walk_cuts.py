@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from mdcopt.models.arcs import driver
 from mdcopt.models.arcs.driver import ArcLoop, solve_arcs
-from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun
+from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun, WalkCutWatch
 from mdcopt.models.arcs.walk_cuts import (
     ROW_FAMILIES,
     WalkCutBound,
@@ -185,16 +185,33 @@ def _poll(dual: float | None) -> SimpleNamespace:
         data_out=SimpleNamespace(mip_dual_bound=0.0 if dual is None else dual))
 
 
-def test_integer_solve_stops_for_a_walk_bound_above_its_own(monkeypatch):
-    monkeypatch.setattr(driver, "WALK_CUTS_POLL_S", 0.0)
+class _Given:
+    """A run that has ended with the given result."""
+
+    failure = None
+
+    def __init__(self, found: WalkCutBound):
+        self.found = found
+
+    def ready(self) -> bool:
+        return True
+
+    def take(self) -> WalkCutBound:
+        return self.found
+
+    def close(self) -> None:
+        pass
+
+
+def test_integer_solve_stops_for_a_walk_bound_above_its_own():
     loop = ArcLoop(_context_at([0.0], 600.0))
     assert not loop._walk_lifts(_poll(5.0))  # nothing started
-    loop.walk_found = _found(10.0)
+    loop.walk = WalkCutWatch(_Given(_found(10.0)), 0.0, loop.ctx.note)
     assert not loop._walk_lifts(_poll(None))  # a simplex poll carries no MIP bound
     assert not loop._walk_lifts(_poll(10.5))  # the solve knows more: let it run
     assert loop._walk_lifts(_poll(9.5)) and loop.walk_stopped
     loop._take_walk_cuts()
-    assert loop.walk_found is None and loop.root_bound == 10.0
+    assert loop.walk.result() is None and loop.root_bound == 10.0  # taken once
     assert loop.ctx.stats["arc_walk_cut_bound_s"] == 10.0
 
 
@@ -240,10 +257,10 @@ class _DuringRun:
         self.bound_s, self.inside = bound_s, False
         solve = loop._solve_to_the_best_plan
 
-        def watched(budget):
+        def watched():
             self.inside = True
             try:
-                return solve(budget)
+                return solve()
             finally:
                 self.inside = False
 
@@ -259,19 +276,17 @@ class _DuringRun:
         pass
 
 
-def test_integer_solve_stopped_for_the_walk_lp_is_no_failure(monkeypatch):
+def test_integer_solve_stopped_for_the_walk_lp_is_no_failure():
     # A walk LP result of the optimum's value (a valid bound) comes while the first
     # integer solve runs: that solve stops at its next MIP poll below it, is not
     # counted against its branch, and the loop still proves the optimum.
-    monkeypatch.setattr(driver, "WALK_CUTS_POLL_S", 0.0)
     stops = 0
     for optimum, _, ctx in _worse_starts():
         loop = ArcLoop(ctx)
         loop.root()
         if ctx.gap_closed:
             continue
-        loop.walk_started = True
-        loop.walk_run = _DuringRun(loop, optimum * (1 - 1e-12))
+        loop.walk = WalkCutWatch(_DuringRun(loop, optimum * (1 - 1e-12)), 0.0, ctx.note)
         with contextlib.suppress(TimeUp):
             while loop.step():
                 pass

@@ -52,8 +52,7 @@ fails three times is given up, and then nothing is claimed for it.
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
@@ -85,8 +84,8 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
-from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, second_core
-from mdcopt.models.arcs.walk_cuts import WalkCutBound, WalkCutJob, walk_cut_job
+from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, WalkCutWatch
+from mdcopt.models.arcs.walk_cuts import walk_cut_job
 from mdcopt.models.budget import TimeBudget, TimeUp
 from mdcopt.models.classes import BINDING_SHARE, deadlines_bind
 from mdcopt.models.context import Outcome, SolveContext
@@ -135,8 +134,9 @@ WALK_CUTS_LEFT_S = 240.0
 (:meth:`ArcLoop._start_walk_cuts`); it may take all of them. Its column generation
 took 50-130 s on the centre cell, so a shorter solve would not see its end."""
 
-WALK_CUTS_RUN: Callable[[WalkCutJob], WalkCutRun] = BesideRun
-"""How the walk LP over the cuts runs: beside the loop, in a process of its own."""
+WALK_CUTS_RUN: type[WalkCutRun] = BesideRun
+"""How the walk LP over the cuts runs: beside the loop, in a process of its own (only
+where that is :meth:`possible`)."""
 
 WALK_CUTS_POLL_S = 0.5
 """Seconds between two looks, from an integer solve's callback, at whether it ended."""
@@ -229,10 +229,7 @@ class ArcLoop:
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
-        self.walk_run: WalkCutRun | None = None  # the walk LP over the cuts, while it runs
-        self.walk_started = False
-        self.walk_found: WalkCutBound | None = None  # its result, until the loop takes it
-        self.walk_next_poll = 0.0  # monotonic time of the next look from a callback
+        self.walk: WalkCutWatch | None = None  # the walk LP over the cuts, once started
         self.walk_stopped = False  # the integer solve running was stopped for it
         self.walk_stops = 0  # integer solves stopped for it
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
@@ -535,60 +532,39 @@ class ArcLoop:
 
     def _walk_cuts_due(self) -> bool:
         """Whether the walk LP over the cuts is to start now: once, for the mean with a
-        plan on real legs, no drops, a second core and :data:`WALK_CUTS_LEFT_S` left."""
+        plan on real legs, no drops, :data:`WALK_CUTS_LEFT_S` left, and where its run
+        is possible (a second core)."""
         ctx = self.ctx
-        return not (self.walk_started or ctx.objective != "avg" or ctx.routes is None
+        return not (self.walk is not None or ctx.objective != "avg" or ctx.routes is None
                     or ctx.shortened or ctx.allow_drop or ctx.gap_closed
-                    or ctx.budget.left_s() < WALK_CUTS_LEFT_S
-                    or (WALK_CUTS_RUN is BesideRun and not second_core()))
+                    or ctx.budget.left_s() < WALK_CUTS_LEFT_S or not WALK_CUTS_RUN.possible())
 
     def _start_walk_cuts(self) -> None:
         """Start the walk LP over the model's cuts, with the time left; its rounds stop
         once its LP falls to the loop's bound (it could not lift it then)."""
-        self.walk_started = True
         ctx = self.ctx
         job = walk_cut_job(ctx, self.model, self.data, ctx.budget.left_s(), ctx.bound_s)
-        self.walk_run = WALK_CUTS_RUN(job)
+        self.walk = WalkCutWatch(WALK_CUTS_RUN(job), WALK_CUTS_POLL_S, ctx.note)
         ctx.stats["arc_walk_cut_started_s"] = ctx.budget.elapsed_s()
-
-    def _walk_ready(self) -> bool:
-        """Whether the walk LP has a result for the loop (taken from its run if it
-        ended; a run that failed goes into the message)."""
-        run = self.walk_run
-        if run is not None and run.ready():
-            self.walk_found = run.take()
-            run.close()
-            self.walk_run = None
-            if run.failure is not None:
-                self.ctx.note(f"walk LP with the arc model's cuts: failed, {run.failure}")
-            elif self.walk_found is None:
-                self.ctx.note("walk LP with the arc model's cuts: no bound (no grid in "
-                              "memory, no round in time, or its LP fell to the loop's bound)")
-        return self.walk_found is not None
 
     def _walk_lifts(self, event: Any) -> bool:
         """An interrupt condition of the integer solves: the walk LP has ended with a
         bound above the solve's own, which the solve would only climb to, on legs the
-        walk LP bars. Looks every :data:`WALK_CUTS_POLL_S` at most."""
+        walk LP bars. Looks at its run every :data:`WALK_CUTS_POLL_S` at most."""
         dual = mip_dual_bound(event)
-        if dual is None or (self.walk_run is None and self.walk_found is None):
+        if dual is None or self.walk is None:
             return False
-        now = time.monotonic()
-        if self.walk_found is None and now < self.walk_next_poll:
-            return False
-        self.walk_next_poll = now + WALK_CUTS_POLL_S
-        if self._walk_ready() and self.walk_found is not None \
-                and self.walk_found.bound_s > dual:
+        found = self.walk.result(throttled=True)
+        if found is not None and found.bound_s > dual:
             self.walk_stopped = True
         return self.walk_stopped
 
     def _take_walk_cuts(self) -> None:
         """The walk LP's bound, proven for every number of routes, becomes the root's;
         the legs it bars go to 0 in every branch."""
-        if not self._walk_ready():
+        found = None if self.walk is None else self.walk.take()
+        if found is None:
             return
-        found, self.walk_found = self.walk_found, None
-        assert found is not None
         ctx = self.ctx
         self.raise_root(found.bound_s, "walk LP with the arc model's cuts")
         index = self.model.leg_index
@@ -621,7 +597,7 @@ class ArcLoop:
                 interrupt_conditions(highs).append(self._walk_lifts)
         self.found.take()
         self.walk_stopped = False
-        res = self._solve_to_the_best_plan(self.ctx.budget)
+        res = self._solve_to_the_best_plan()
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))
@@ -643,7 +619,7 @@ class ArcLoop:
             else:
                 branch.failures += 1  # not stopped for the walk LP: a failure
 
-    def _solve_to_the_best_plan(self, budget: TimeBudget) -> Any:
+    def _solve_to_the_best_plan(self) -> Any:
         """The integer solve, stopped once its bound proves the best plan optimal within
         the branch (:class:`BoundStop`): HiGHS would go on to the branch's own optimum,
         which no longer matters (``paper/exact.md``, section 4)."""
@@ -651,7 +627,7 @@ class ArcLoop:
         if self.ctx.routes is not None:
             self.stop.at_least = proving_bound(self.ctx.value_s)
         try:
-            return solve_appsi(self.opt, self.model, budget, mip=True)
+            return solve_appsi(self.opt, self.model, self.ctx.budget, mip=True)
         finally:
             self.stop.at_least = math.inf
 
@@ -727,12 +703,8 @@ class ArcLoop:
 
     def close(self) -> None:
         """End the walk LP's run if it is still going."""
-        if self.walk_run is not None:
-            if not self.walk_run.ready():
-                self.ctx.note("walk LP with the arc model's cuts: still running when the "
-                              "arc model ended, stopped")
-            self.walk_run.close()
-            self.walk_run = None
+        if self.walk is not None:
+            self.walk.close()
 
     def outcome(self) -> Outcome:
         """Closed when every branch is; infeasible when they all closed without a plan."""

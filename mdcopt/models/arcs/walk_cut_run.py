@@ -24,6 +24,8 @@ import pickle
 import subprocess
 import sys
 import tempfile
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
 
@@ -44,6 +46,15 @@ class WalkCutRun(Protocol):
     failure: str | None
     """Why the run gave nothing, if it failed (a line for the solve's message)."""
 
+    def __init__(self, job: WalkCutJob) -> None:
+        """Start running ``job``."""
+        ...
+
+    @staticmethod
+    def possible() -> bool:
+        """Whether runs of this kind can run here (and be worth it)."""
+        ...
+
     def ready(self) -> bool:
         """Whether the run has ended (with a result, None, or a failure)."""
         ...
@@ -58,11 +69,16 @@ class WalkCutRun(Protocol):
 
 
 class InlineRun:
-    """The job run at once, in this process (for one core, and for tests)."""
+    """The job run at once, in this process (for tests: in line the step costs the loop
+    its whole time, ``paper/exact.md``, section 4)."""
 
     def __init__(self, job: WalkCutJob):
         self.failure: str | None = None
         self._result = run_job(job)
+
+    @staticmethod
+    def possible() -> bool:
+        return True
 
     def ready(self) -> bool:
         return True
@@ -94,6 +110,11 @@ class BesideRun:
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=env,
                 start_new_session=True)
 
+    @staticmethod
+    def possible() -> bool:
+        """With a second core only: on one, the child would take the loop's."""
+        return second_core()
+
     def ready(self) -> bool:
         return self._child.poll() is not None
 
@@ -115,6 +136,54 @@ class BesideRun:
             self._child.kill()
             self._child.wait()
         self._dir.cleanup()
+
+
+class WalkCutWatch:
+    """A run as the arc loop sees it: looked at from the loop's steps, and at most every
+    ``poll_s`` from an integer solve's callback; its result kept until the loop takes
+    it. A run that failed, or gave no bound, says so through ``note``."""
+
+    def __init__(self, run: WalkCutRun, poll_s: float, note: Callable[[str], None]):
+        self.run: WalkCutRun | None = run
+        self.poll_s, self.note = poll_s, note
+        self.found: WalkCutBound | None = None
+        self._next_poll = 0.0
+
+    def result(self, throttled: bool = False) -> WalkCutBound | None:
+        """The run's result not yet taken (None: none yet, or none at all); with
+        ``throttled``, the run itself is looked at only every ``poll_s``."""
+        run = self.run
+        if run is None:
+            return self.found
+        if throttled:
+            now = time.monotonic()
+            if now < self._next_poll:
+                return None
+            self._next_poll = now + self.poll_s
+        if run.ready():
+            self.found = run.take()
+            run.close()
+            self.run = None
+            if run.failure is not None:
+                self.note(f"walk LP with the arc model's cuts: failed, {run.failure}")
+            elif self.found is None:
+                self.note("walk LP with the arc model's cuts: no bound (no grid in memory, "
+                          "no round in time, or its LP fell to the loop's bound)")
+        return self.found
+
+    def take(self) -> WalkCutBound | None:
+        """The result, once: the loop has taken it."""
+        found, self.found = self.result(), None
+        return found
+
+    def close(self) -> None:
+        """End the run if it is still going (the message says so)."""
+        if self.run is not None:
+            if not self.run.ready():
+                self.note("walk LP with the arc model's cuts: still running when the arc "
+                          "model ended, stopped")
+            self.run.close()
+            self.run = None
 
 
 def main(argv: list[str] | None = None) -> int:
