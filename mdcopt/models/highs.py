@@ -133,7 +133,7 @@ def _run(opt: Any, model: Any, highs: Any, budget: TimeBudget, mip: bool) -> Any
         return opt.solve(model)
 
 
-def columns_of(opt: Any, variables: list[Any]) -> np.ndarray | None:
+def _columns(opt: Any, variables: list[Any]) -> np.ndarray | None:
     """The HiGHS columns of ``variables`` in the persistent appsi solver ``opt`` (None
     where ``opt`` does not expose its map)."""
     var_map = getattr(opt, "_pyomo_var_to_solver_var_map", None)
@@ -151,7 +151,7 @@ def primal_values(opt: Any, res: Any, variables: list[Any]) -> np.ndarray:
     27 ms per LP round on an n = 50 arc model, measured on the edge cell, a third of
     the LP's own re-solve.)"""
     sol = getattr(opt, "_sol", None)
-    columns = columns_of(opt, variables)
+    columns = _columns(opt, variables)
     if sol is not None and columns is not None and getattr(sol, "value_valid", False):
         return np.asarray(sol.col_value, dtype=float)[columns]
     loaded = res.solution_loader.get_primals(variables)
@@ -166,7 +166,7 @@ def lp_reduced_costs(opt: Any, variables: list[Any]) -> tuple[float, np.ndarray]
 
     highs = getattr(opt, "_solver_model", None)
     sol = getattr(opt, "_sol", None)
-    columns = columns_of(opt, variables)
+    columns = _columns(opt, variables)
     if highs is None or sol is None or columns is None or not getattr(sol, "dual_valid", False) \
             or highs.getModelStatus() != highspy.HighsModelStatus.kOptimal \
             or any(t != highspy.HighsVarType.kContinuous for t in highs.getLp().integrality_):
@@ -229,7 +229,7 @@ class ImprovingSolutions:
         self.solutions: list[np.ndarray] = []
         self._cols: np.ndarray | None = None
         highs = getattr(opt, "_solver_model", None)
-        columns = columns_of(opt, variables)
+        columns = _columns(opt, variables)
         if highs is None or columns is None or not hasattr(highs, "cbMipImprovingSolution"):
             return
         self._cols = columns

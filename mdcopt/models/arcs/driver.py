@@ -84,7 +84,6 @@ from mdcopt.models.arcs.model import (
     read_solution,
     set_plan,
 )
-from mdcopt.models.arcs.side_solve import SideJob, SideOutcome, SideRun, SideSolve
 from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, WalkCutWatch
 from mdcopt.models.arcs.walk_cuts import walk_cut_job
 from mdcopt.models.budget import TimeBudget, TimeUp
@@ -93,7 +92,6 @@ from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import (
     BoundStop,
     ImprovingSolutions,
-    columns_of,
     exact_highs,
     interrupt_conditions,
     lp_reduced_costs,
@@ -143,13 +141,6 @@ where that is :meth:`possible`)."""
 WALK_CUTS_POLL_S = 0.5
 """Seconds between two looks, from an integer solve's callback, at whether it ended."""
 
-SIDE_RUN: type[SideRun] = SideSolve
-"""How a second branch's integer solve runs beside the loop's own: in a thread (only
-where that is :meth:`possible`, and not while the walk LP runs on the second core)."""
-
-SIDE_WAIT_S = 0.5
-"""Seconds between two looks at the budget while the loop waits for a side solve."""
-
 TIME_FLOW_GAP_SHARE = 0.25
 """Share of the root LP's gap to the best plan the time flows must close to stay in."""
 
@@ -183,14 +174,6 @@ class Branch:
     def given_up(self) -> bool:
         """Whether the loop stopped trying this branch (nothing proven for it)."""
         return self.failures >= FAILURES_TO_GIVE_UP
-
-
-@dataclass
-class Beside:
-    """A branch's integer solve running beside the loop's (:meth:`ArcLoop._start_side`)."""
-
-    branch: Branch
-    run: SideRun
 
 
 @dataclass
@@ -249,8 +232,6 @@ class ArcLoop:
         self.walk: WalkCutWatch | None = None  # the walk LP over the cuts, once started
         self.walk_stopped = False  # the integer solve running was stopped for it
         self.walk_stops = 0  # integer solves stopped for it
-        self.side: Beside | None = None  # a branch's integer solve beside the loop's
-        self.side_solves = 0  # integer solves beside the loop's, ended
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
         # Legs at an upper bound of 0 in every branch (barred, or fixed at the root), and
         # those at 0 now (with the fixings of the branch solved last).
@@ -521,22 +502,18 @@ class ArcLoop:
         if self._walk_cuts_due():
             self._start_walk_cuts()
         self._take_walk_cuts()
-        self._take_side()
         if self.fixing is not None and self.ctx.value_s < self.fixing.upper_s:
             self._fix_below(self.ctx.value_s)  # a better plan: more legs can go
         for branch in self.branches:
             if not branch.closed and self._reached(branch):
                 branch.closed = True
-        side = None if self.side is None else self.side.branch
-        open_ = [b for b in self.branches if not (b.closed or b.given_up or b is side)]
+        open_ = [b for b in self.branches if not b.closed and not b.given_up]
         if not open_:
-            return self._wait_side()
+            return False
         # Every branch's LP first (cheap next to an integer solve, and each lifts the
         # bound of its branch above the root's), then the lowest branch's integer model.
         fresh = [b for b in open_ if not b.lp_solved]
         branch = fresh[0] if fresh else min(open_, key=lambda b: (b.bound_s, b.fewest))
-        if not fresh:
-            self._start_side([b for b in open_ if b is not branch])
         self._enter(branch)
         value = self.lp_with_cuts(branch.fewest, branch.most)
         if value is None:
@@ -605,106 +582,12 @@ class ArcLoop:
         ctx.note(f"walk LP with the arc model's cuts: bound {found.bound_s:.6f} at "
                  f"{taken_s:.1f} s, {int(new.sum())} more legs barred{stopped}")
 
-    # ----- a second branch's integer solve, beside ----------------------------------------
-    def _side_due(self) -> bool:
-        """Whether a side solve may start: none runs, its run is possible here, and the
-        walk LP does not hold the second core."""
-        return (self.side is None and SIDE_RUN.possible()
-                and (self.walk is None or not self.walk.running))
-
-    def _start_side(self, others: list[Branch]) -> None:
-        """Start the integer solve of the lowest of ``others`` (open, their LPs solved)
-        beside the loop's: its LP again with the cuts of now (as :meth:`step` does),
-        then a copy of the model as it stands for it (:mod:`side_solve`)."""
-        others = [b for b in others if b.lp_solved]
-        highs = getattr(self.opt, "_solver_model", None)
-        columns = columns_of(self.opt, self.legs)
-        if not others or highs is None or columns is None or not self._side_due():
-            return
-        branch = min(others, key=lambda b: (b.bound_s, b.fewest))
-        self._enter(branch)
-        value = self.lp_with_cuts(branch.fewest, branch.most)
-        if value is None:
-            branch.failures += 1
-            return
-        branch.bound_s = max(branch.bound_s, value)
-        branch.closed = math.isinf(value)
-        self._report_bound("arc branch LP")
-        if branch.closed or self._reached(branch):
-            return
-        self._fix_branch(branch)
-        start = self._mip_start(branch)
-        self.opt.update()  # the copy is of HiGHS's model: it must hold the branch's state
-        job = SideJob(highs.getModel(), columns, None if start is None else self._leg_values(),
-                      self.ctx.budget.call_limit_s(), self._side_stop_at)
-        self.side = Beside(branch, SIDE_RUN(job))
-
-    def _side_stop_at(self) -> float:
-        """The dual bound at which a side solve stops: the best plan's proving bound, -inf
-        once the budget is interrupted (read from the solve's thread)."""
-        if self.ctx.budget.interrupted:
-            return -math.inf
-        return math.inf if self.ctx.routes is None else proving_bound(self.ctx.value_s)
-
-    def _take_side(self) -> None:
-        """A side solve that has ended: its bound for its branch, and its solutions
-        separated as the loop's own (:meth:`_integer`)."""
-        side = self.side
-        if side is None or not side.run.done:
-            return
-        self.side = None
-        out = side.run.outcome()
-        self.side_solves += 1
-        branch = side.branch
-        self._side_bound(branch, out)
-        if out.status == "optimal" and out.final is not None:
-            other = recorded_solution(self.model, self.data, self.arcs, out.final)
-            if other is None:
-                out.status, out.failure = "failed", "an optimum that is no set of routes"
-            else:
-                self._separate_solution(branch, *other, out.improving)
-        elif out.status != "infeasible":
-            self.cuts += self._recorded(set(), out.improving)
-        self._report_bound("arc branch MIP beside")
-        if out.status == "failed":
-            branch.failures += 1
-            self.ctx.note(f"integer solve beside the loop's: failed, {out.failure}")
-        elif out.status == "stopped" and self._reached(branch):
-            self.stopped += 1
-
-    def _side_bound(self, branch: Branch, out: SideOutcome) -> None:
-        branch.bound_s = max(branch.bound_s, out.bound_s)
-        if out.status == "infeasible":
-            branch.bound_s, branch.closed = math.inf, True
-
-    def _wait_side(self) -> bool:
-        """With every open branch in the side solve: wait for it (False: no side solve,
-        the loop is done)."""
-        if self.side is None:
-            return False
-        budget = self.ctx.budget
-        while not self.side.run.done:
-            budget.check()
-            self.side.run.wait(min(SIDE_WAIT_S, budget.left_s()))
-        return True
-
-    # ----- the loop's integer solves ------------------------------------------------------
-    def _mip_start(self, branch: Branch) -> list[list[int]] | None:
-        """Binary legs, and the best plan as their values where it fits the branch
-        (returned; None where it does not)."""
+    def _integer(self, branch: Branch) -> None:
         self.set_relaxed(False)
         incumbent = self.ctx.routes
         fits = None if incumbent is None else sum(1 for r in incumbent if r)
-        if incumbent is None or fits is None or not branch.fewest <= fits <= branch.most:
-            return None
-        set_plan(self.model, self.data, incumbent)
-        return incumbent
-
-    def _leg_values(self) -> np.ndarray:
-        return np.array([var.value or 0.0 for var in self.legs], dtype=float)
-
-    def _integer(self, branch: Branch) -> None:
-        if self._mip_start(branch) is not None:
+        if incumbent is not None and fits is not None and branch.fewest <= fits <= branch.most:
+            set_plan(self.model, self.data, incumbent)
             self.opt.config.warmstart = True
         if self.found is None:
             self.found = ImprovingSolutions(self.opt, self.legs)
@@ -724,7 +607,7 @@ class ArcLoop:
         elif status == TerminationCondition.optimal:
             self._separate(branch, res)
         else:  # stopped: the solutions it found on the way may still be plans
-            self.cuts += self._recorded(set(), self.found.take())
+            self.cuts += self._recorded(set())
         # Before the budget's check: a solve the time limit stopped has proved its bound too.
         self._report_bound("arc branch MIP")
         if status not in (TerminationCondition.infeasible, TerminationCondition.optimal):
@@ -751,15 +634,8 @@ class ArcLoop:
     def _separate(self, branch: Branch, res: Any) -> None:
         """Cuts for the final and the recorded solutions; a solution that breaks none
         is a plan (the final one is then optimal within its branch)."""
-        assert self.found is not None
         res.solution_loader.load_vars()
-        self._separate_solution(branch, *read_solution(self.model, self.data),
-                                self.found.take())
-
-    def _separate_solution(self, branch: Branch, routes: list[list[list[int]]],
-                           loops: list[list[list[int]]], improving: list[np.ndarray]) -> None:
-        """As :meth:`_separate`, for a branch's optimum given as its routes and loops,
-        and the improving solutions of its solve."""
+        routes, loops = read_solution(self.model, self.data)
         seen: set[tuple[int, ...]] = set()
         added = solution_cuts(self.model, self.data, routes, loops, seen)
         if not added:
@@ -771,7 +647,7 @@ class ArcLoop:
             self._repair(plan_of(self.ctx.instance, self.data, routes))
         if added:
             self._flow_late_classes(routes)
-        self.cuts += added + self._recorded(seen, improving)
+        self.cuts += added + self._recorded(seen)
 
     def _flow_late_classes(self, routes: list[list[list[int]]]) -> None:
         """A class with a late route in :data:`LATE_SOLUTIONS` integer optima gets its
@@ -809,12 +685,12 @@ class ArcLoop:
         else:
             self.repair_failures += 1
 
-    def _recorded(self, seen: set[tuple[int, ...]], improving: list[np.ndarray]) -> int:
-        """Cuts for the improving solutions HiGHS reported during a solve (the legs'
-        values); those that break none are plans, offered. Returns how many cuts were
-        added."""
+    def _recorded(self, seen: set[tuple[int, ...]]) -> int:
+        """Cuts for the improving solutions HiGHS reported during the last solve; those
+        that break none are plans, offered. Returns how many cuts were added."""
+        assert self.found is not None
         added = 0
-        for values in improving:
+        for values in self.found.take():
             other = recorded_solution(self.model, self.data, self.arcs, values)
             if other is None:
                 continue
@@ -826,26 +702,15 @@ class ArcLoop:
         return added
 
     def close(self) -> None:
-        """End the walk LP's run and the side solve if they are still going; the side
-        solve's bound and plans are kept (its cuts no longer matter)."""
+        """End the walk LP's run if it is still going."""
         if self.walk is not None:
             self.walk.close()
-        side, self.side = self.side, None
-        if side is not None:
-            side.run.cancel()
-            out = side.run.outcome()
-            self.side_solves += 1
-            self._side_bound(side.branch, out)
-            final = [] if out.final is None else [out.final]
-            self._recorded(set(), out.improving + final)
-            self._report_bound("arc branch MIP beside")
 
     def outcome(self) -> Outcome:
         """Closed when every branch is; infeasible when they all closed without a plan."""
         self.ctx.stats.update(arc_integer_solves=self.rounds, arc_cuts=self.cuts,
                               arc_stopped_at_plan=self.stopped,
                               arc_walk_cut_stops=self.walk_stops,
-                              arc_side_solves=self.side_solves,
                               arc_fixed_legs=self.fixed,
                               arc_branch_fixed_legs=self.branch_fixed,
                               arc_deadline_cuts=len(self.model.deadline_15d_cuts),
@@ -898,8 +763,7 @@ def solve_arcs(ctx: SolveContext) -> Outcome:
     finally:
         loop.close()
     outcome = loop.outcome()
-    ctx.note(f"arc model: {loop.rounds + loop.side_solves} integer solves ({loop.side_solves} "
-             f"beside the loop's, {loop.stopped} stopped at the best plan), {loop.cuts} cuts, "
-             f"{loop.fixed} of {len(loop.legs)} legs fixed by the root's reduced costs (up to "
-             f"{loop.branch_fixed} more in a branch)")
+    ctx.note(f"arc model: {loop.rounds} integer solves ({loop.stopped} stopped at the best "
+             f"plan), {loop.cuts} cuts, {loop.fixed} of {len(loop.legs)} legs fixed by the "
+             f"root's reduced costs (up to {loop.branch_fixed} more in a branch)")
     return outcome

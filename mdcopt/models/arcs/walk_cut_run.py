@@ -171,12 +171,6 @@ class WalkCutWatch:
                           "no round in time, or its LP fell to the loop's bound)")
         return self.found
 
-    @property
-    def running(self) -> bool:
-        """Whether the run goes on (looked at now)."""
-        self.result()
-        return self.run is not None
-
     def take(self) -> WalkCutBound | None:
         """The result, once: the loop has taken it."""
         found, self.found = self.result(), None
