@@ -9,6 +9,7 @@ import contextlib
 import dataclasses
 import itertools
 import math
+import os
 import time
 from types import SimpleNamespace
 
@@ -20,7 +21,7 @@ from hypothesis import strategies as st
 
 from mdcopt.models.arcs import driver
 from mdcopt.models.arcs.driver import ArcLoop, solve_arcs
-from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun, WalkCutWatch
+from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun, WalkCutWatch, child_niceness
 from mdcopt.models.arcs.walk_cuts import (
     ROW_FAMILIES,
     WalkCutBound,
@@ -317,6 +318,9 @@ def test_run_beside_gives_what_the_run_in_line_gives():
     inline = InlineRun(job).take()
     beside = BesideRun(job)
     try:
+        if hasattr(os, "getpriority"):  # below the loop, which keeps its share of the cores
+            assert os.getpriority(os.PRIO_PROCESS, beside._child.pid) == child_niceness()
+            assert child_niceness() > os.getpriority(os.PRIO_PROCESS, 0)
         _wait(beside)
         found = beside.take()
     finally:

@@ -7,8 +7,8 @@ the loop takes its bound and barred legs when they come (``paper/exact.md``, sec
 seed 5: 75 s to 231 s, measured); beside, the loop ran 13-24 % slower while it ran (edge
 seed 21, alternating runs). That core is not idle: HiGHS 1.16's MIP search uses it for
 part of its work (measured on one branch's solve of the centre cell, seed 22: 34.7 s
-with ``threads`` = 1, 19.5 s by default, with 29.0 s of CPU time), so the child takes
-that share from the loop's integer solves.
+with ``threads`` = 1, 19.5 s by default, with 29.0 s of CPU time), so the child runs
+below the loop (:data:`CHILD_NICENESS`) and takes what that search leaves.
 
 The child is a fresh interpreter running this module (``python -m``), not a fork: the
 parent holds HiGHS's threads, which a fork does not copy, and a ``multiprocessing``
@@ -92,6 +92,16 @@ class InlineRun:
         pass
 
 
+CHILD_NICENESS = 10
+"""How much lower than the loop the child runs (``nice``): HiGHS's MIP search uses the
+second core for part of its work, and the child takes what it leaves."""
+
+
+def child_niceness() -> int:
+    """The child's niceness: this process's plus :data:`CHILD_NICENESS`, at most 19."""
+    return min(19, os.getpriority(os.PRIO_PROCESS, 0) + CHILD_NICENESS)
+
+
 class BesideRun:
     """The job run in a child interpreter (see the module docstring)."""
 
@@ -111,6 +121,8 @@ class BesideRun:
                 [sys.executable, "-m", __name__, str(self._job), str(self._out)],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=env,
                 start_new_session=True)
+        if hasattr(os, "setpriority"):  # POSIX; elsewhere the child runs as the loop does
+            os.setpriority(os.PRIO_PROCESS, self._child.pid, child_niceness())
 
     @staticmethod
     def possible() -> bool:
