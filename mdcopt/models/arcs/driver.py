@@ -551,8 +551,10 @@ class ArcLoop:
         """An interrupt condition of the integer solves: the walk LP has ended with a
         bound above the solve's own, which the solve would only climb to, on legs the
         walk LP bars. Looks at its run every :data:`WALK_CUTS_POLL_S` at most."""
+        if self.walk is None:  # most solves: no walk LP, nothing to read from the poll
+            return False
         dual = mip_dual_bound(event)
-        if dual is None or self.walk is None:
+        if dual is None:
             return False
         found = self.walk.result(throttled=True)
         if found is not None and found.bound_s > dual:

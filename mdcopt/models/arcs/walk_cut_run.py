@@ -4,11 +4,12 @@ On a machine with a second core, the walk LP's column generation
 (:func:`mdcopt.models.arcs.walk_cuts.run_job`) runs there while the loop goes on, and
 the loop takes its bound and barred legs when they come (``paper/exact.md``, section
 4). Run in line instead, it cost the scenarios it did not help its whole time (edge
-seed 5: 75 s to 231 s, measured); beside, the loop ran 13-24 % slower while it ran (edge
-seed 21, alternating runs). That core is not idle: HiGHS 1.16's MIP search uses it for
-part of its work (measured on one branch's solve of the centre cell, seed 22: 34.7 s
-with ``threads`` = 1, 19.5 s by default, with 29.0 s of CPU time), so the child runs
-below the loop (:data:`CHILD_NICENESS`) and takes what that search leaves.
+seed 5: 75 s to 231 s, measured); beside, at the loop's priority, the loop ran 13-24 %
+slower while it ran (edge seed 21, alternating runs). That core is not idle: HiGHS
+1.16's MIP search uses it for part of its work (measured on one branch's solve of the
+centre cell, seed 22: 34.7 s with ``threads`` = 1, 19.5 s by default, with 29.0 s of CPU
+time), so the child runs below the loop (:data:`CHILD_NICENESS`) and takes what that
+search leaves.
 
 The child is a fresh interpreter running this module (``python -m``), not a fork: the
 parent holds HiGHS's threads, which a fork does not copy, and a ``multiprocessing``
