@@ -30,6 +30,7 @@ from mdcopt.models.arcs.cuts import (
 from mdcopt.models.arcs.driver import route_branches, solve_arcs
 from mdcopt.models.arcs.makespan_cuts import RouteTimeSeparator, route_time_cut
 from mdcopt.models.arcs.model import (
+    add_energy_flows,
     add_time_flows,
     arc_values,
     build_arc_model,
@@ -630,6 +631,103 @@ def test_a_class_gets_time_flows_after_late_optima_and_not_before():
     assert loop.flowed == [0] and loop.model.component("deadline_15d_flows_0") is not None
     loop._flow_late_classes([[list(late)]])  # once only
     assert loop.late == [driver_module.LATE_SOLUTIONS]
+
+
+def _carry_energies(blk, model, c, routes):
+    """Give the energy flows the values the routes determine (energy used through each
+    head's hover)."""
+    for var in blk.spent_j.values():
+        var.set_value(0)
+    for route in routes:
+        e = 0.0
+        for a, b in itertools.pairwise([0, *route, 0]):
+            e += pyo.value(model.leg_j[c, a, b])
+            blk.spent_j[c, a, b].set_value(e)
+
+
+def _random_routes(rng, size):
+    """Random routes over the class nodes 1..size (a random order, cut at random)."""
+    order = (rng.permutation(size) + 1).tolist()
+    cuts = sorted(rng.choice(np.arange(1, size), size=int(rng.integers(0, size)),
+                             replace=False).tolist()) if size > 1 else []
+    return [order[i:j] for i, j in itertools.pairwise([0, *cuts, size]) if order[i:j]]
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10**6))
+def test_energy_flows_hold_exactly_for_routes_within_the_battery(seed):
+    # The flows must keep every route within the battery and no route over it: random
+    # routes (over the battery or not), the energies they determine (the balance and
+    # the first leg leave no other values).
+    rng, model, data = _random_shared_model(seed)
+    blk = add_energy_flows(model, data, classes=[0])
+    cd = data.datas[0]
+    routes = _random_routes(rng, cd.size)
+    _fly(model, data, 0, routes)
+    _carry_energies(blk, model, 0, routes)
+    within = all(_route_j(cd, r) <= cd.battery_cap_j for r in routes)
+    assert _flows_hold(blk) == within
+
+
+def test_energy_flows_cut_off_a_route_over_the_battery():
+    # The family above must hold routes over the battery, or its test shows nothing.
+    model, data = build_arc_model(shared_depot(0), "avg")
+    cd = data.datas[0]
+    whole = list(range(1, cd.size + 1))
+    assert _route_j(cd, whole) > cd.battery_cap_j
+    blk = add_energy_flows(model, data, classes=[0])
+    for routes, within in [([whole], False), ([[b] for b in whole], True)]:
+        _fly(model, data, 0, routes)
+        _carry_energies(blk, model, 0, routes)
+        assert _flows_hold(blk) == within
+
+
+def test_a_plan_as_mip_start_carries_both_flows():
+    # set_plan gives the flows the values of the plan, so that HiGHS can take it as
+    # a MIP start: every row of both blocks holds for the optimum.
+    instance = shared_depot(1)
+    model, data = build_arc_model(instance, "avg")
+    blocks = [add_time_flows(model, data), add_energy_flows(model, data, classes=[0])]
+    _, plan = brute_force(instance, "avg")
+    set_plan(model, data, plan)
+    assert all(_flows_hold(blk) for blk in blocks)
+    assert max(v.value for v in blocks[1].spent_j.values()) > 0
+
+
+def test_arc_model_with_energy_flows_matches_exhaustive_search(monkeypatch):
+    # The battery as flows from the first integer optimum over it: the optimum (or the
+    # proof that there is none) must not move. The LPs' energy and battery cuts are left
+    # out, so that integer optima overfly the battery on these small instances; the
+    # flows must have been added on some, or the test shows nothing.
+    monkeypatch.setattr(driver_module, "OVERSPENT_SOLUTIONS", 1)
+    monkeypatch.setattr(driver_module, "ENERGY_FLOWS_LEFT_S", 0.0)
+    monkeypatch.setattr(driver_module.EnergySeparator, "separate", lambda self, values: 0)
+    monkeypatch.setattr(BatteryCountSeparator, "separate", lambda self, values: 0)
+    flowed = 0
+    for instance in [*map(shared_depot, range(8)), *(tiny(s, n_max=6) for s in range(8))]:
+        result = check_against_brute_force(instance, "avg", model="arcs")
+        flowed += bool(result.extra.get("exact", {}).get("arc_energy_flowed_classes"))
+    assert flowed >= 2
+
+
+@pytest.mark.parametrize("limit_s", [30.0, 600.0])
+def test_a_class_gets_energy_flows_after_overspent_optima_in_long_solves(limit_s):
+    instance = shared_depot(0)
+    ctx = SolveContext.create(instance, "avg", limit_s)
+    loop = driver_module.ArcLoop(ctx)
+    cd = loop.data.datas[0]
+    over = [list(range(1, cd.size + 1))]
+    within = [[b] for b in range(1, cd.size + 1)]
+    loop._flow_overspent_classes([within])
+    assert loop.overspent == [0]
+    for _ in range(driver_module.OVERSPENT_SOLUTIONS):
+        assert loop.model.component("energy_15c_flows_0") is None
+        loop._flow_overspent_classes([over])
+    long = limit_s >= driver_module.ENERGY_FLOWS_LEFT_S
+    assert (loop.model.component("energy_15c_flows_0") is not None) == long
+    assert loop.energy_flowed == ([0] if long else [])
+    loop._flow_overspent_classes([over])  # once only
+    assert loop.overspent == [driver_module.OVERSPENT_SOLUTIONS if long else 0]
 
 
 @pytest.mark.parametrize("gate", [True, False])

@@ -35,7 +35,9 @@ for the improving solutions HiGHS reported on the way
    less than the best plan, PyVRP searches from it for :data:`REPAIR_S`
    (:meth:`ArcLoop._repair`; ``paper/exact.md``, section 4). A class late in
    :data:`LATE_SOLUTIONS` integer optima gets its deadlines as time flows, for it alone
-   (:meth:`ArcLoop._flow_late_classes`).
+   (:meth:`ArcLoop._flow_late_classes`); for ``avg`` with :data:`ENERGY_FLOWS_LEFT_S`
+   left, a class over its battery in :data:`OVERSPENT_SOLUTIONS` integer optima gets
+   its battery as energy flows (:meth:`ArcLoop._flow_overspent_classes`).
 4. **The walk LP over the cuts.** For ``avg``, with :data:`WALK_CUTS_LEFT_S` left
    after the root, the timed walk LP with the root's cuts as rows
    (:mod:`mdcopt.models.arcs.walk_cuts`) starts on a second core, beside the loop
@@ -52,7 +54,7 @@ fails three times is given up, and then nothing is claimed for it.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
@@ -77,6 +79,7 @@ from mdcopt.models.arcs.makespan_cuts import RouteTimeSeparator
 from mdcopt.models.arcs.model import (
     DEPOT,
     ArcModelData,
+    add_energy_flows,
     add_time_flows,
     build_arc_model,
     plan_cost_s,
@@ -87,7 +90,7 @@ from mdcopt.models.arcs.model import (
 from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, WalkCutWatch
 from mdcopt.models.arcs.walk_cuts import walk_cut_job
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import BINDING_SHARE, deadlines_bind
+from mdcopt.models.classes import BINDING_SHARE, ClassData, deadlines_bind, route_energy_j
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import (
     BoundStop,
@@ -123,6 +126,21 @@ LATE_SOLUTIONS = 2
 model as time flows (:meth:`ArcLoop._flow_late_classes`). Measured (edge take-off,
 seed 5, 60 s): each round's optimum was late on the same UAV in another order, and
 each deadline cut forbids one order; the bound rose by 0.03-0.05 a round."""
+
+OVERSPENT_SOLUTIONS = 2
+"""Integer optima with a route of a class over its battery after which that class's
+battery goes into the model as energy flows (:meth:`ArcLoop._flow_overspent_classes`).
+Measured (centre take-off, seed 4, 400 s): every optimum of the 2- and 3-route
+branches had one route 1-16 % over the battery, each on another task set; each
+energy cut forbids one set, and 8 integer solves of 1-90 s left it at 0.18 %.
+With the flows from the root, the two branches' solves took 139 s and 94 s, and it
+was proven in 257 s."""
+
+ENERGY_FLOWS_LEFT_S = 240.0
+"""Seconds that must be left for :meth:`ArcLoop._flow_overspent_classes` to add the
+flows: their integer solves are long (above), and on centre seed 9 at 60 s the one
+with flows from the start ended at a bound of 116.19 against 119.03 without
+(``paper/exact.md``, section 4)."""
 
 FIXING_RTOL = 1e-5
 """A leg is fixed by its reduced cost only if that exceeds the gap by this share of the
@@ -226,6 +244,8 @@ class ArcLoop:
         self.repairs = self.repair_failures = 0  # PyVRP's searches from late solutions
         self.late = [0] * len(self.data.datas)  # integer optima late, per class
         self.flowed: list[int] = []  # classes given time flows of their own, in order
+        self.overspent = [0] * len(self.data.datas)  # integer optima over a battery
+        self.energy_flowed: list[int] = []  # classes given energy flows, in order
         self.probe_cap_s: float | None = None  # the cap of the probe LP being solved
         self.probes = 0
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
@@ -649,6 +669,7 @@ class ArcLoop:
             self._repair(plan_of(self.ctx.instance, self.data, routes))
         if added:
             self._flow_late_classes(routes)
+            self._flow_overspent_classes(routes)
         self.cuts += added + self._recorded(seen)
 
     def _flow_late_classes(self, routes: list[list[list[int]]]) -> None:
@@ -658,14 +679,26 @@ class ArcLoop:
         flows of every class make them needless."""
         if self.time_flows:
             return
-        for c, class_routes in enumerate(routes):
-            cd = self.data.datas[c]
-            if c in self.flowed or not any(first_late(cd, r) is not None for r in class_routes):
-                continue
-            self.late[c] += 1
-            if self.late[c] >= LATE_SOLUTIONS:
-                add_time_flows(self.model, self.data, classes=[c])
-                self.flowed.append(c)
+        for c in _due(self.data.datas, routes, _late, self.late, self.flowed, LATE_SOLUTIONS):
+            add_time_flows(self.model, self.data, classes=[c])
+            self.flowed.append(c)
+
+    def _flow_overspent_classes(self, routes: list[list[list[int]]]) -> None:
+        """For ``avg`` on real legs with :data:`ENERGY_FLOWS_LEFT_S` left, a class with
+        a route over its battery in :data:`OVERSPENT_SOLUTIONS` integer optima gets its
+        battery as energy flows (:func:`add_energy_flows` on it alone): from then on no
+        solution overflies it, instead of one task set at a time cut off."""
+        ctx = self.ctx
+        if (ctx.objective != "avg" or ctx.shortened
+                or ctx.budget.left_s() < ENERGY_FLOWS_LEFT_S):
+            return
+        for c in _due(self.data.datas, routes, _overspent, self.overspent, self.energy_flowed,
+                      OVERSPENT_SOLUTIONS):
+            add_energy_flows(self.model, self.data, classes=[c])
+            self.energy_flowed.append(c)
+            ctx.note(f"arc model: class {c}'s battery as energy flows from "
+                     f"{ctx.budget.elapsed_s():.1f} s (over it in {self.overspent[c]} "
+                     "integer optima)")
 
     def _repair(self, late: list[list[int]]) -> None:
         """PyVRP's search for :data:`REPAIR_S`, from an integer solution that serves
@@ -722,13 +755,38 @@ class ArcLoop:
                               arc_cap_probes=self.probes,
                               arc_repairs=self.repairs,
                               arc_time_flows=self.time_flows,
-                              arc_flowed_classes=list(self.flowed))
+                              arc_flowed_classes=list(self.flowed),
+                              arc_energy_flowed_classes=list(self.energy_flowed))
         if not all(b.closed for b in self.branches):
             return Outcome()
         if self.ctx.routes is None:
             return Outcome(closed=True, infeasible="no plan serves every task within the "
                            "limits (every branch of the arc model closed)")
         return Outcome(closed=True)
+
+
+def _late(cd: ClassData, route: list[int]) -> bool:
+    return first_late(cd, route) is not None
+
+
+def _overspent(cd: ClassData, route: list[int]) -> bool:
+    return cd.powered and route_energy_j(cd, [b - 1 for b in route]) > cd.battery_cap_j
+
+
+def _due(datas: list[ClassData], routes: list[list[list[int]]],
+         breaks: Callable[[ClassData, list[int]], bool], counts: list[int],
+         flowed: list[int], after: int) -> list[int]:
+    """Count, per class not yet in ``flowed``, an integer optimum whose routes
+    (``routes``, per class) break a limit (``breaks``); returns the classes whose
+    count has reached ``after``."""
+    due = []
+    for c, class_routes in enumerate(routes):
+        if c in flowed or not any(breaks(datas[c], r) for r in class_routes):
+            continue
+        counts[c] += 1
+        if counts[c] >= after:
+            due.append(c)
+    return due
 
 
 def _add_route_count(model: pyo.ConcreteModel, data: ArcModelData, m: int) -> None:

@@ -36,7 +36,9 @@ forbids (15b) and tasks out of coverage (15a) have no variable at all.
   :mod:`mdcopt.models.arcs.cap_probes` (emptied after it).
 
 Where deadlines bind, :func:`add_time_flows` adds them as time flows (the block
-``deadline_15d_flows``), so that no integer solution is late.
+``deadline_15d_flows``), so that no integer solution is late; and for a long solve whose
+integer optima overfly the battery, :func:`add_energy_flows` adds a class's battery as
+energy flows (``energy_15c_flows_<c>``), so that none does.
 
 See ``paper/exact.md`` (section 4) for why each cut (and the flows) is valid.
 
@@ -315,6 +317,33 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
             model.x[c, a, b].set_value(1)
     if hasattr(model, "z"):
         model.z.set_value(plan_cost_s(data, "makespan", routes))
+    _carry_flows(model, data, routes)
+
+
+FLOWS = {"deadline_15d_flows": ("finish_s", "leg_s"), "energy_15c_flows": ("spent_j", "leg_j")}
+"""The flow blocks (by the start of their names): the variable each carries along a
+route, and the leg parameter it sums."""
+
+
+def _carry_flows(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int]]) -> None:
+    """Give the flows of the model's flow blocks the values a plan determines (the
+    sum of the legs flown so far on each flown leg, 0 elsewhere): a MIP start whose
+    flows belong to another solution would be rejected."""
+    for blk in model.component_objects(pyo.Block, descend_into=False):
+        kind = next((k for k in FLOWS if blk.local_name.startswith(k)), None)
+        if kind is None:
+            continue
+        name, per_leg = FLOWS[kind]
+        carried, leg = blk.component(name), model.component(per_leg)
+        for var in carried.values():
+            var.set_value(0)
+        for c, local in _local_routes(data, routes):
+            total = 0.0
+            for arc in itertools.pairwise([DEPOT, *[b + 1 for b in local], DEPOT]):
+                key = (c, *arc)
+                total += pyo.value(leg[key])
+                if key in carried:
+                    carried[key].set_value(total)
 
 
 def plan_cost_s(data: ArcModelData, objective: Objective, plan: list[list[int]]) -> float:
@@ -448,4 +477,78 @@ def add_time_flows(model: pyo.ConcreteModel, data: ArcModelData,
                                   doc="time carried >= earliest completion, s")
     blk.latest = pyo.Constraint(arcs, rule=time_latest_rule,
                                 doc="time carried <= latest completion (deadline), s")
+    return blk
+
+
+# ----- the battery as energy flows (for long solves whose optima overfly it) -------------
+def energy_balance_rule(blk: pyo.Block, c: int, a: int) -> pyo.Expression:
+    """(15c) as a flow: the energy carried out of task node a is the energy carried in
+    plus the legs flown out of it (each with the hover at its head)."""
+    model = blk.model()
+    ins, outs = model.into[c, a], model.out_of[c, a]
+    if a == DEPOT or not (ins or outs):
+        return pyo.Constraint.Skip
+    return (sum(blk.spent_j[arc] for arc in outs) == sum(blk.spent_j[arc] for arc in ins)
+            + sum(model.leg_j[arc] * model.x[arc] for arc in outs))
+
+
+def energy_start_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """A route's first leg carries its own energy."""
+    if a != DEPOT:
+        return pyo.Constraint.Skip
+    model = blk.model()
+    return blk.spent_j[c, a, b] == model.leg_j[c, a, b] * model.x[c, a, b]
+
+
+def energy_least_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """The energy carried on a flown leg is at least the straight flight to its tail
+    (with its hover) plus the leg: no route reaches a task on less."""
+    model = blk.model()
+    reach = 0.0 if a == DEPOT else float(blk.reach_j[c, a])
+    return blk.spent_j[c, a, b] >= (reach + model.leg_j[c, a, b]) * model.x[c, a, b]
+
+
+def energy_most_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
+    """... and at most the battery less the straight flight home from its head; 0 when
+    the leg is not flown."""
+    model = blk.model()
+    home = 0.0 if b == DEPOT else float(blk.home_j[c, b])
+    return blk.spent_j[c, a, b] <= (blk.cap_j[c] - home) * model.x[c, a, b]
+
+
+def add_energy_flows(model: pyo.ConcreteModel, data: ArcModelData,
+                     classes: Collection[int]) -> pyo.Block:
+    """The battery (15c) of ``classes`` (with a battery limit) as Gavish-Graves energy
+    flows, in the block ``energy_15c_flows_<c>...``: ``spent_j`` on every leg is the
+    energy used up to the end of the hover at its head when the leg is flown (0
+    otherwise), carried by a balance at each task and kept within the battery less the
+    flight home, so that no integer solution overflies a battery or holds a loop in
+    those classes (``paper/exact.md``, section 4, says why every plan keeps them).
+    Their LP adds little to the energy cuts; they are for integer solves that would
+    otherwise overfly the battery by another task set each time."""
+    chosen = sorted(c for c in classes if data.datas[c].powered)
+    name = "energy_15c_flows" + "".join(f"_{c}" for c in chosen)
+    arcs = [arc for arc in model.A if arc[0] in chosen]
+    nodes = [key for key in model.into if key[0] in chosen]
+    tasks = [(c, b) for c in chosen for b in range(1, data.datas[c].size + 1)]
+    blk = pyo.Block(doc="battery (15c) as energy flows")
+    model.add_component(name, blk)
+    blk.cap_j = pyo.Param(chosen, initialize={c: data.datas[c].battery_cap_j for c in chosen},
+                          doc="the most energy a route may use, J")
+    blk.reach_j = pyo.Param(tasks, initialize={(c, b): float(data.datas[c].out_j[b - 1])
+                                               for c, b in tasks},
+                            doc="straight flight from the depot to a task with its hover, J")
+    blk.home_j = pyo.Param(tasks, initialize={(c, b): float(data.datas[c].back_j[b - 1])
+                                              for c, b in tasks},
+                           doc="straight flight from a task to the depot, J")
+    blk.spent_j = pyo.Var(arcs, domain=pyo.NonNegativeReals,
+                          doc="energy used to the end of the hover at the leg's head if "
+                              "flown, else 0, J")
+    blk.start = pyo.Constraint(arcs, rule=energy_start_rule, doc="first leg: its own energy, J")
+    blk.balance = pyo.Constraint(nodes, rule=energy_balance_rule,
+                                 doc="energy out = energy in + legs out, J")
+    blk.least = pyo.Constraint(arcs, rule=energy_least_rule,
+                               doc="energy carried >= straight flight to the tail + leg, J")
+    blk.most = pyo.Constraint(arcs, rule=energy_most_rule,
+                              doc="energy carried <= battery - straight flight home, J")
     return blk
