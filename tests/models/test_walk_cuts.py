@@ -21,7 +21,13 @@ from hypothesis import strategies as st
 
 from mdcopt.models.arcs import driver
 from mdcopt.models.arcs.driver import ArcLoop, solve_arcs
-from mdcopt.models.arcs.walk_cut_run import BesideRun, InlineRun, WalkCutWatch, child_niceness
+from mdcopt.models.arcs.walk_cut_run import (
+    BesideRun,
+    InlineRun,
+    WalkCutWatch,
+    child_niceness,
+    read_floor,
+)
 from mdcopt.models.arcs.walk_cuts import (
     ROW_FAMILIES,
     WalkCutBound,
@@ -200,6 +206,9 @@ class _Given:
     def take(self) -> WalkCutBound:
         return self.found
 
+    def floor(self, bound_s: float) -> None:
+        pass
+
     def close(self) -> None:
         pass
 
@@ -214,6 +223,63 @@ def test_integer_solve_stops_for_a_walk_bound_above_its_own():
     loop._take_walk_cuts()
     assert loop.walk.result() is None and loop.root_bound == 10.0  # taken once
     assert loop.ctx.stats["arc_walk_cut_bound_s"] == 10.0
+
+
+class _Floors(_Given):
+    """A run still going that records the bounds the loop tells it."""
+
+    def __init__(self):
+        super().__init__(_found(0.0))
+        self.floors: list[float] = []
+
+    def ready(self) -> bool:
+        return False
+
+    def floor(self, bound_s: float) -> None:
+        self.floors.append(bound_s)
+
+
+def test_integer_solve_polls_tell_the_walk_lp_the_loop_bound_with_their_own():
+    # The running solve's dual bound counts for its branch only: the loop's bound is
+    # the least over the branches, and at most the value below which the bars hold.
+    loop = ArcLoop(_context_at([0.0], 600.0))
+    run = _Floors()
+    loop.walk = WalkCutWatch(run, 0.0, loop.ctx.note)
+    for branch, bound_s in zip(loop.branches, [math.inf, 8.0, 9.0], strict=False):
+        branch.bound_s = bound_s
+    loop.root_bound = 7.0
+    loop.solving = loop.branches[1]
+    loop._walk_lifts(_poll(8.5))
+    assert run.floors[-1] == pytest.approx(min(8.5, *(b.bound_s for b in loop.branches[2:])))
+    loop.below_s = 8.2
+    loop._walk_lifts(_poll(8.5))
+    assert run.floors[-1] == pytest.approx(8.2)
+    loop.solving = None
+    loop._report_bound("a test")
+    assert run.floors[-1] == pytest.approx(min(8.0, 8.2, *(b.bound_s for b in loop.branches[2:])))
+
+
+def test_walk_lp_gives_no_bound_once_the_loop_has_passed_its_lp():
+    # Told a loop bound above its LP's value, the walk LP stops (no bound of its own
+    # could pass it); told nothing, it gives the bound the run in line gives.
+    job = _job()
+    told = run_job(job, floor=lambda: math.inf)
+    untold = run_job(job, floor=lambda: -math.inf)
+    inline = InlineRun(job).take()
+    assert told is None and untold is not None and inline is not None
+    assert untold.bound_s == pytest.approx(inline.bound_s, rel=1e-9)
+
+
+def test_run_beside_stops_at_the_loop_bound_it_is_told():
+    beside = BesideRun(_job())
+    try:
+        beside.floor(1e12)  # read at the child's first round, long after this
+        _wait(beside)
+        found = beside.take()
+    finally:
+        beside.close()
+    assert beside.failure is None and found is None
+    assert read_floor(beside._floor) == -math.inf  # gone with its folder
 
 
 class _LateRun(InlineRun):
@@ -272,6 +338,9 @@ class _DuringRun:
 
     def take(self) -> WalkCutBound:
         return _found(self.bound_s)
+
+    def floor(self, bound_s: float) -> None:
+        pass
 
     def close(self) -> None:
         pass

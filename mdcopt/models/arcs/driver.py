@@ -44,7 +44,9 @@ for the improving solutions HiGHS reported on the way
    (:mod:`mdcopt.models.arcs.walk_cut_run`). When it ends, its bound is the root's,
    and the legs its reduced costs bar go to 0 in every branch, as the root's fixing;
    an integer solve whose own bound is still below the walk LP's is stopped then, to
-   start again on the legs left (:meth:`ArcLoop._walk_lifts`).
+   start again on the legs left (:meth:`ArcLoop._walk_lifts`). The loop's bound, with
+   the running integer solve's, goes to the walk LP as it rises: its rounds stop once
+   its LP falls to it, since its bound could not pass the loop's then.
 
 A solve that ends with a status the loop does not expect (neither optimal, infeasible
 nor stopped by the budget) leaves its branch open and the loop goes on; a branch that
@@ -251,6 +253,7 @@ class ArcLoop:
         self.probe_opt: Any = None  # the probes' own HiGHS (see probing)
         self.walk: WalkCutWatch | None = None  # the walk LP over the cuts, once started
         self.walk_stopped = False  # the integer solve running was stopped for it
+        self.solving: Branch | None = None  # the branch of the integer solve running
         self.walk_stops = 0  # integer solves stopped for it
         self.fixing: RootFixing | None = None  # legs fixed by the root's reduced costs
         # Legs at an upper bound of 0 in every branch (barred, or fixed at the root), and
@@ -264,16 +267,25 @@ class ArcLoop:
         return self.model.component("deadline_15d_flows") is not None
 
     # ----- bounds -----------------------------------------------------------------------
-    def bound_s(self) -> float:
-        """max(root bound, least branch bound); inf when every branch is closed empty."""
-        return max(self.root_bound, min(b.bound_s for b in self.branches))
+    def bound_s(self, solving: Branch | None = None, dual_s: float = -math.inf) -> float:
+        """max(root bound, least branch bound); inf when every branch is closed empty.
+        With the branch ``solving`` now and its solve's dual bound so far ``dual_s``,
+        the bound that gives."""
+        least = min(max(b.bound_s, dual_s) if b is solving else b.bound_s
+                    for b in self.branches)
+        return max(self.root_bound, least)
 
-    def _report_bound(self, source: str) -> None:
+    def _proven_s(self, solving: Branch | None = None, dual_s: float = -math.inf) -> float:
         # With barred legs the model holds only the plans below ``below_s``: its bound
         # says that every plan costs at least the smaller of the two.
-        bound = min(self.bound_s(), self.below_s)
+        return min(self.bound_s(solving, dual_s), self.below_s)
+
+    def _report_bound(self, source: str) -> None:
+        bound = self._proven_s()
         if math.isfinite(bound):
             self.ctx.raise_bound(bound, source)
+        if self.walk is not None:
+            self.walk.floor(bound)
 
     def _reached(self, branch: Branch) -> bool:
         return self.ctx.routes is not None and proves(branch.bound_s, self.ctx.value_s)
@@ -570,12 +582,14 @@ class ArcLoop:
     def _walk_lifts(self, event: Any) -> bool:
         """An interrupt condition of the integer solves: the walk LP has ended with a
         bound above the solve's own, which the solve would only climb to, on legs the
-        walk LP bars. Looks at its run every :data:`WALK_CUTS_POLL_S` at most."""
+        walk LP bars. Looks at its run, and tells it the bound the loop has with this
+        solve's so far, every :data:`WALK_CUTS_POLL_S` at most."""
         if self.walk is None:  # most solves: no walk LP, nothing to read from the poll
             return False
         dual = mip_dual_bound(event)
         if dual is None:
             return False
+        self.walk.floor(self._proven_s(self.solving, dual), throttled=True)
         found = self.walk.result(throttled=True)
         if found is not None and found.bound_s > dual:
             self.walk_stopped = True
@@ -619,7 +633,11 @@ class ArcLoop:
                 interrupt_conditions(highs).append(self._walk_lifts)
         self.found.take()
         self.walk_stopped = False
-        res = self._solve_to_the_best_plan()
+        self.solving = branch
+        try:
+            res = self._solve_to_the_best_plan()
+        finally:
+            self.solving = None
         self.rounds += 1
         if res.best_objective_bound is not None and math.isfinite(res.best_objective_bound):
             branch.bound_s = max(branch.bound_s, float(res.best_objective_bound))

@@ -17,11 +17,14 @@ spawn would import the user's ``__main__`` again. It gets its own session, so a 
 at the terminal reaches the parent alone, which ends the child. Job and result travel
 as pickles through a private temporary directory (a result cannot fill a pipe); the
 result is written under another name and renamed, so a child killed while it writes
-leaves none.
+leaves none. The loop's bound travels the other way the same way (:meth:`WalkCutRun.floor`):
+the child reads it every round and stops once its LP has fallen to it, so that a walk
+LP that cannot lift the loop's bound any more gives its core back to HiGHS's search.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import subprocess
@@ -29,6 +32,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Protocol
 
@@ -62,6 +66,11 @@ class WalkCutRun(Protocol):
         """Whether the run has ended (with a result, None, or a failure)."""
         ...
 
+    def floor(self, bound_s: float) -> None:
+        """Tell the run the bound the loop has proven now: its rounds stop once its LP
+        falls to it (it could not lift the loop's bound then)."""
+        ...
+
     def take(self) -> WalkCutBound | None:
         """The result of a run that is :meth:`ready`."""
         ...
@@ -85,6 +94,9 @@ class InlineRun:
 
     def ready(self) -> bool:
         return True
+
+    def floor(self, bound_s: float) -> None:
+        pass  # it has ended
 
     def take(self) -> WalkCutBound | None:
         return self._result
@@ -112,6 +124,7 @@ class BesideRun:
         folder = Path(self._dir.name)
         self._job, self._out, self._err = (folder / "job.pickle", folder / "result.pickle",
                                            folder / "stderr.txt")
+        self._floor, self._floor_s = folder / "floor.txt", -math.inf
         self._job.write_bytes(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
         # The child imports the same mdcopt as this process, wherever that came from.
         env = dict(os.environ)
@@ -119,7 +132,8 @@ class BesideRun:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
         with self._err.open("wb") as err:
             self._child = subprocess.Popen(
-                [sys.executable, "-m", __name__, str(self._job), str(self._out)],
+                [sys.executable, "-m", __name__, str(self._job), str(self._out),
+                 str(self._floor)],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err, env=env,
                 start_new_session=True)
         if hasattr(os, "setpriority"):  # POSIX; elsewhere the child runs as the loop does
@@ -132,6 +146,11 @@ class BesideRun:
 
     def ready(self) -> bool:
         return self._child.poll() is not None
+
+    def floor(self, bound_s: float) -> None:
+        if bound_s > self._floor_s and self._child.poll() is None:
+            self._floor_s = bound_s
+            _write(self._floor, repr(bound_s).encode())
 
     def take(self) -> WalkCutBound | None:
         if self._child.returncode == 0 and self._out.exists():
@@ -162,7 +181,7 @@ class WalkCutWatch:
         self.run: WalkCutRun | None = run
         self.poll_s, self.note = poll_s, note
         self.found: WalkCutBound | None = None
-        self._next_poll = 0.0
+        self._next_poll = self._next_floor = 0.0
 
     def result(self, throttled: bool = False) -> WalkCutBound | None:
         """The run's result not yet taken (None: none yet, or none at all); with
@@ -191,6 +210,18 @@ class WalkCutWatch:
         found, self.found = self.result(), None
         return found
 
+    def floor(self, bound_s: float, throttled: bool = False) -> None:
+        """Tell a run still going the loop's bound (:meth:`WalkCutRun.floor`); with
+        ``throttled``, at most every ``poll_s``."""
+        if self.run is None:
+            return
+        if throttled:
+            now = time.monotonic()
+            if now < self._next_floor:
+                return
+            self._next_floor = now + self.poll_s
+        self.run.floor(bound_s)
+
     def close(self) -> None:
         """End the run if it is still going (the message says so)."""
         if self.run is not None:
@@ -201,14 +232,29 @@ class WalkCutWatch:
             self.run = None
 
 
+def _write(path: Path, data: bytes) -> None:
+    """Write ``data`` under another name, then rename: a reader sees all or nothing."""
+    part = path.with_suffix(".part")
+    part.write_bytes(data)
+    os.replace(part, path)
+
+
+def read_floor(path: Path) -> float:
+    """The loop's bound the parent last wrote to ``path`` (-inf: none yet)."""
+    try:
+        return float(path.read_text())
+    except (OSError, ValueError):
+        return -math.inf
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``python -m mdcopt.models.arcs.walk_cut_run JOB RESULT``: run the pickled job in
-    JOB and write its result to RESULT."""
-    job_path, out_path = map(Path, sys.argv[1:] if argv is None else argv)
+    """``python -m mdcopt.models.arcs.walk_cut_run JOB RESULT FLOOR``: run the pickled
+    job in JOB, its rounds stopping at the bound in FLOOR (:func:`read_floor`), and
+    write its result to RESULT."""
+    job_path, out_path, floor_path = map(Path, sys.argv[1:] if argv is None else argv)
     job: WalkCutJob = pickle.loads(job_path.read_bytes())
-    part = out_path.with_suffix(".part")
-    part.write_bytes(pickle.dumps(run_job(job), protocol=pickle.HIGHEST_PROTOCOL))
-    os.replace(part, out_path)
+    found = run_job(job, floor=partial(read_floor, floor_path))
+    _write(out_path, pickle.dumps(found, protocol=pickle.HIGHEST_PROTOCOL))
     return 0
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -136,23 +137,26 @@ def walk_cut_job(ctx: SolveContext, model: pyo.ConcreteModel, data: ArcModelData
                       [list(r) for r in ctx.routes], share_s, useful_above_s)
 
 
-def run_job(job: WalkCutJob) -> WalkCutBound | None:
+def run_job(job: WalkCutJob, floor: Callable[[], float] | None = None
+            ) -> WalkCutBound | None:
     """:func:`walk_cut_bound` of the job, in a solve context of its own whose budget is
     the job's share and whose plan is the job's (scored by the evaluator again)."""
     ctx = SolveContext.create(job.instance, "avg", job.share_s)
     if not ctx.offer(job.routes, "the arc loop's best plan"):
         raise SolverError("the walk LP over the cuts was given a plan that is not one")
-    return walk_cut_bound(ctx, job.rows, job.data, job.useful_above_s)
+    return walk_cut_bound(ctx, job.rows, job.data, job.useful_above_s, floor)
 
 
 def walk_cut_bound(ctx: SolveContext, rows: LegRows, data: ArcModelData,
-                   useful_above_s: float = -math.inf) -> WalkCutBound | None:
+                   useful_above_s: float = -math.inf,
+                   floor: Callable[[], float] | None = None) -> WalkCutBound | None:
     """The walk LP over the rows ``rows`` (see the module) within the budget of
     ``ctx``, on the timed route bound's coarse grid, its first walks the best plan's
     routes; None where the grid does not fit in memory, no round ended, or the LP's
-    value fell to ``useful_above_s`` (then no bound of its own could pass that, and
-    the rounds stop there). Needs a plan, the mean, no drops and real legs (the
-    classes of ``data`` are then the UAV classes)."""
+    value fell to ``useful_above_s``, or to what ``floor`` says the loop has proven
+    since (asked every round): then no bound of its own could pass that, and the
+    rounds stop there. Needs a plan, the mean, no drops and real legs (the classes of
+    ``data`` are then the UAV classes)."""
     assert ctx.routes is not None and ctx.objective == "avg" and not ctx.shortened
     classes, datas = data.classes, data.datas
     walks = grid_walks(ctx, datas, GRID_STEPS[0])
@@ -162,7 +166,7 @@ def walk_cut_bound(ctx: SolveContext, rows: LegRows, data: ArcModelData,
                 rows)
     rounds = TimedRounds(ctx, datas, lp, 1.0 / ctx.instance.m,
                          source="walk LP with the arc model's cuts", smoothing=SMOOTHING,
-                         useful_above=useful_above_s)
+                         useful_above=useful_above_s, floor=floor)
     for c, uavs in enumerate(classes):
         local = datas[c].local_of()
         for i in uavs:

@@ -26,6 +26,7 @@ integer master that proves the best plan optimal (:func:`enumerate_better`).
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -174,7 +175,9 @@ class TimedRounds:
 
     The LP's value bounds every bound its duals can give from above (the full LP's
     optimum is at most the restricted one's), so once it is at most ``useful_above``
-    the rounds stop: no bound of theirs could pass it."""
+    the rounds stop: no bound of theirs could pass it. ``floor``, if given, is asked
+    every round for a bound proven since (by a solve running beside), which raises
+    ``useful_above``."""
 
     ctx: SolveContext
     datas: list[ClassData]
@@ -183,6 +186,7 @@ class TimedRounds:
     source: str = "timed route LP"
     smoothing: float = 0.0
     useful_above: float = -np.inf
+    floor: Callable[[], float] | None = None
     best: float = -np.inf
     value: float = np.inf
     """The LP's last value."""
@@ -212,6 +216,8 @@ class TimedRounds:
                 self.add(c, [first])
         for _ in range(MAX_ROUNDS):
             self.value, duals = self.lp.solve_duals()
+            if self.floor is not None:
+                self.useful_above = max(self.useful_above, self.floor())
             if self.value <= self.useful_above:
                 return
             added = 0
