@@ -682,18 +682,6 @@ def test_energy_flows_cut_off_a_route_over_the_battery():
         assert _flows_hold(blk) == within
 
 
-def test_a_plan_as_mip_start_carries_both_flows():
-    # set_plan gives the flows the values of the plan, so that HiGHS can take it as
-    # a MIP start: every row of both blocks holds for the optimum.
-    instance = shared_depot(1)
-    model, data = build_arc_model(instance, "avg")
-    blocks = [add_time_flows(model, data), add_energy_flows(model, data, classes=[0])]
-    _, plan = brute_force(instance, "avg")
-    set_plan(model, data, plan)
-    assert all(_flows_hold(blk) for blk in blocks)
-    assert max(v.value for v in blocks[1].spent_j.values()) > 0
-
-
 def test_arc_model_with_energy_flows_matches_exhaustive_search(monkeypatch):
     # The battery as flows from the first integer optimum over it: the optimum (or the
     # proof that there is none) must not move. The LPs' energy and battery cuts are left

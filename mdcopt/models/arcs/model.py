@@ -317,33 +317,6 @@ def set_plan(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int
             model.x[c, a, b].set_value(1)
     if hasattr(model, "z"):
         model.z.set_value(plan_cost_s(data, "makespan", routes))
-    _carry_flows(model, data, routes)
-
-
-FLOWS = {"deadline_15d_flows": ("finish_s", "leg_s"), "energy_15c_flows": ("spent_j", "leg_j")}
-"""The flow blocks (by the start of their names): the variable each carries along a
-route, and the leg parameter it sums."""
-
-
-def _carry_flows(model: pyo.ConcreteModel, data: ArcModelData, routes: list[list[int]]) -> None:
-    """Give the flows of the model's flow blocks the values a plan determines (the
-    sum of the legs flown so far on each flown leg, 0 elsewhere): a MIP start whose
-    flows belong to another solution would be rejected."""
-    for blk in model.component_objects(pyo.Block, descend_into=False):
-        kind = next((k for k in FLOWS if blk.local_name.startswith(k)), None)
-        if kind is None:
-            continue
-        name, per_leg = FLOWS[kind]
-        carried, leg = blk.component(name), model.component(per_leg)
-        for var in carried.values():
-            var.set_value(0)
-        for c, local in _local_routes(data, routes):
-            total = 0.0
-            for arc in itertools.pairwise([DEPOT, *[b + 1 for b in local], DEPOT]):
-                key = (c, *arc)
-                total += pyo.value(leg[key])
-                if key in carried:
-                    carried[key].set_value(total)
 
 
 def plan_cost_s(data: ArcModelData, objective: Objective, plan: list[list[int]]) -> float:
