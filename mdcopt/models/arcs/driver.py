@@ -135,8 +135,9 @@ battery goes into the model as energy flows (:meth:`ArcLoop._flow_overspent_clas
 Measured (centre take-off, seed 4, 400 s): every optimum of the 2- and 3-route
 branches had one route 1-16 % over the battery, each on another task set; each
 energy cut forbids one set, and 8 integer solves of 1-90 s left it at 0.18 %.
-With the flows from the root, the two branches' solves took 139 s and 94 s, and it
-was proven in 257 s."""
+With the flows from the root (a prototype), the two branches' solves took 139 s and
+94 s, and it was proven in 257 s; with them after the second such optimum (at 21-27 s),
+in 340-449 s (``paper/exact.md``, section 4)."""
 
 ENERGY_FLOWS_LEFT_S = 240.0
 """Seconds that must be left for :meth:`ArcLoop._flow_overspent_classes` to add the
