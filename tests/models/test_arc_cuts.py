@@ -470,15 +470,21 @@ def test_an_lp_the_time_limit_stops_keeps_its_last_round(monkeypatch):
     assert all(b.bound_s == loop.root_bound for b in loop.branches)
 
 
-def _carry_times(blk, model, c, routes):
-    """Give the time flows the values the routes determine (completion at each head)."""
-    for var in blk.finish_s.values():
+def _carry(carried, leg, c, routes):
+    """Give a flow ``carried`` the values the routes determine: on each leg flown, the
+    sum of ``leg`` so far (for time flows the completion at its head)."""
+    for var in carried.values():
         var.set_value(0)
     for route in routes:
-        t = 0.0
+        total = 0.0
         for a, b in itertools.pairwise([0, *route, 0]):
-            t += pyo.value(model.leg_s[c, a, b])
-            blk.finish_s[c, a, b].set_value(t)
+            total += pyo.value(leg[c, a, b])
+            carried[c, a, b].set_value(total)
+
+
+def _carry_times(blk, model, c, routes):
+    """Give the time flows the values the routes determine (completion at each head)."""
+    _carry(blk.finish_s, model.leg_s, c, routes)
 
 
 def _flows_hold(blk) -> bool:
@@ -636,13 +642,7 @@ def test_a_class_gets_time_flows_after_late_optima_and_not_before():
 def _carry_energies(blk, model, c, routes):
     """Give the energy flows the values the routes determine (energy used through each
     head's hover)."""
-    for var in blk.spent_j.values():
-        var.set_value(0)
-    for route in routes:
-        e = 0.0
-        for a, b in itertools.pairwise([0, *route, 0]):
-            e += pyo.value(model.leg_j[c, a, b])
-            blk.spent_j[c, a, b].set_value(e)
+    _carry(blk.spent_j, model.leg_j, c, routes)
 
 
 def _random_routes(rng, size):

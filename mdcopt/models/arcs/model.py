@@ -369,23 +369,35 @@ def plan_of(instance: Instance, data: ArcModelData, routes: list[list[list[int]]
 
 
 # ----- deadlines as time flows (for tight deadlines) -------------------------------------
-def time_balance_rule(blk: pyo.Block, c: int, a: int) -> pyo.Expression:
-    """(15d) as a flow: the time carried out of task node a is the time carried in
-    plus the legs flown out of it."""
+def _carried_balance(blk: pyo.Block, c: int, a: int, carried: pyo.Var, leg: pyo.Param
+                     ) -> pyo.Expression:
+    """What is carried out of task node a (``carried`` on its legs out) is what is
+    carried in plus the legs flown out of it (``leg`` of each)."""
     model = blk.model()
     ins, outs = model.into[c, a], model.out_of[c, a]
     if a == DEPOT or not (ins or outs):
         return pyo.Constraint.Skip
-    return (sum(blk.finish_s[arc] for arc in outs) == sum(blk.finish_s[arc] for arc in ins)
-            + sum(model.leg_s[arc] * model.x[arc] for arc in outs))
+    return (sum(carried[arc] for arc in outs) == sum(carried[arc] for arc in ins)
+            + sum(leg[arc] * model.x[arc] for arc in outs))
+
+
+def _carried_start(blk: pyo.Block, c: int, a: int, b: int, carried: pyo.Var, leg: pyo.Param
+                   ) -> pyo.Expression:
+    """A route's first leg carries its own ``leg``."""
+    if a != DEPOT:
+        return pyo.Constraint.Skip
+    return carried[c, a, b] == leg[c, a, b] * blk.model().x[c, a, b]
+
+
+def time_balance_rule(blk: pyo.Block, c: int, a: int) -> pyo.Expression:
+    """(15d) as a flow: the time carried out of task node a is the time carried in
+    plus the legs flown out of it."""
+    return _carried_balance(blk, c, a, blk.finish_s, blk.model().leg_s)
 
 
 def time_start_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
     """A route's first leg carries its own time."""
-    if a != DEPOT:
-        return pyo.Constraint.Skip
-    model = blk.model()
-    return blk.finish_s[c, a, b] == model.leg_s[c, a, b] * model.x[c, a, b]
+    return _carried_start(blk, c, a, b, blk.finish_s, blk.model().leg_s)
 
 
 def time_earliest_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
@@ -457,20 +469,12 @@ def add_time_flows(model: pyo.ConcreteModel, data: ArcModelData,
 def energy_balance_rule(blk: pyo.Block, c: int, a: int) -> pyo.Expression:
     """(15c) as a flow: the energy carried out of task node a is the energy carried in
     plus the legs flown out of it (each with the hover at its head)."""
-    model = blk.model()
-    ins, outs = model.into[c, a], model.out_of[c, a]
-    if a == DEPOT or not (ins or outs):
-        return pyo.Constraint.Skip
-    return (sum(blk.spent_j[arc] for arc in outs) == sum(blk.spent_j[arc] for arc in ins)
-            + sum(model.leg_j[arc] * model.x[arc] for arc in outs))
+    return _carried_balance(blk, c, a, blk.spent_j, blk.model().leg_j)
 
 
 def energy_start_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
     """A route's first leg carries its own energy."""
-    if a != DEPOT:
-        return pyo.Constraint.Skip
-    model = blk.model()
-    return blk.spent_j[c, a, b] == model.leg_j[c, a, b] * model.x[c, a, b]
+    return _carried_start(blk, c, a, b, blk.spent_j, blk.model().leg_j)
 
 
 def energy_least_rule(blk: pyo.Block, c: int, a: int, b: int) -> pyo.Expression:
