@@ -487,6 +487,14 @@ def _carry_times(blk, model, c, routes):
     _carry(blk.finish_s, model.leg_s, c, routes)
 
 
+def _random_routes(rng, size):
+    """Random routes over the class nodes 1..size (a random order, cut at random)."""
+    order = (rng.permutation(size) + 1).tolist()
+    cuts = sorted(rng.choice(np.arange(1, size), size=int(rng.integers(0, size)),
+                             replace=False).tolist()) if size > 1 else []
+    return [order[i:j] for i, j in itertools.pairwise([0, *cuts, size]) if order[i:j]]
+
+
 def _flows_hold(blk) -> bool:
     for con in blk.component_data_objects(pyo.Constraint, active=True):
         body = pyo.value(con.body)
@@ -506,10 +514,7 @@ def test_time_flows_hold_exactly_for_routes_within_the_deadlines(seed, alone):
     rng, model, data = _random_shared_model(seed)
     blk = add_time_flows(model, data, classes=[0] if alone else None)
     cd = data.datas[0]
-    order = (rng.permutation(cd.size) + 1).tolist()
-    cuts = sorted(rng.choice(np.arange(1, cd.size), size=int(rng.integers(0, cd.size)),
-                             replace=False).tolist()) if cd.size > 1 else []
-    routes = [order[i:j] for i, j in itertools.pairwise([0, *cuts, cd.size]) if order[i:j]]
+    routes = _random_routes(rng, cd.size)
     _fly(model, data, 0, routes)
     _carry_times(blk, model, 0, routes)
     on_time = all(_on_time(cd, r) for r in routes)
@@ -643,14 +648,6 @@ def _carry_energies(blk, model, c, routes):
     """Give the energy flows the values the routes determine (energy used through each
     head's hover)."""
     _carry(blk.spent_j, model.leg_j, c, routes)
-
-
-def _random_routes(rng, size):
-    """Random routes over the class nodes 1..size (a random order, cut at random)."""
-    order = (rng.permutation(size) + 1).tolist()
-    cuts = sorted(rng.choice(np.arange(1, size), size=int(rng.integers(0, size)),
-                             replace=False).tolist()) if size > 1 else []
-    return [order[i:j] for i, j in itertools.pairwise([0, *cuts, size]) if order[i:j]]
 
 
 @settings(max_examples=60, deadline=None)

@@ -112,6 +112,11 @@ def first_late(data: ClassData, nodes: list[int]) -> int | None:
     return None
 
 
+def overspent(data: ClassData, nodes: list[int]) -> bool:
+    """Whether a route (class nodes from the depot) needs more than the battery."""
+    return data.powered and route_energy_j(data, [b - 1 for b in nodes]) > data.battery_cap_j
+
+
 def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list[int]) -> int:
     """Add the cuts a route of class c breaks; returns how many were added.
 
@@ -139,7 +144,7 @@ def route_cuts(model: pyo.ConcreteModel, data: ArcModelData, c: int, nodes: list
             model.deadline_15d_cuts.add(
                 sum(model.x[arc] for arc in _forward_legs(model, c, tail)) <= len(tail) - 2)
             added += 1
-    if cd.powered and route_energy_j(cd, [b - 1 for b in nodes]) > cd.battery_cap_j:
+    if overspent(cd, nodes):
         energy_cut(model, data, c, set(nodes))
         added += 1
     return added

@@ -72,6 +72,7 @@ from mdcopt.models.arcs.cuts import (
     class_cut,
     cut_into,
     first_late,
+    overspent,
     recorded_solution,
     solution_cuts,
     violated_class_sets,
@@ -92,7 +93,7 @@ from mdcopt.models.arcs.model import (
 from mdcopt.models.arcs.walk_cut_run import BesideRun, WalkCutRun, WalkCutWatch
 from mdcopt.models.arcs.walk_cuts import walk_cut_job
 from mdcopt.models.budget import TimeBudget, TimeUp
-from mdcopt.models.classes import BINDING_SHARE, ClassData, deadlines_bind, route_energy_j
+from mdcopt.models.classes import BINDING_SHARE, ClassData, deadlines_bind
 from mdcopt.models.context import Outcome, SolveContext
 from mdcopt.models.highs import (
     BoundStop,
@@ -590,8 +591,10 @@ class ArcLoop:
         dual = mip_dual_bound(event)
         if dual is None:
             return False
-        self.walk.floor(self._proven_s(self.solving, dual), throttled=True)
-        found = self.walk.result(throttled=True)
+        if not self.walk.due():
+            return self.walk_stopped
+        self.walk.floor(self._proven_s(self.solving, dual))
+        found = self.walk.result()
         if found is not None and found.bound_s > dual:
             self.walk_stopped = True
         return self.walk_stopped
@@ -711,7 +714,7 @@ class ArcLoop:
         if (ctx.objective != "avg" or ctx.shortened
                 or ctx.budget.left_s() < ENERGY_FLOWS_LEFT_S):
             return
-        for c in _due(self.data.datas, routes, _overspent, self.overspent, self.energy_flowed,
+        for c in _due(self.data.datas, routes, overspent, self.overspent, self.energy_flowed,
                       OVERSPENT_SOLUTIONS):
             add_energy_flows(self.model, self.data, classes=[c])
             self.energy_flowed.append(c)
@@ -786,10 +789,6 @@ class ArcLoop:
 
 def _late(cd: ClassData, route: list[int]) -> bool:
     return first_late(cd, route) is not None
-
-
-def _overspent(cd: ClassData, route: list[int]) -> bool:
-    return cd.powered and route_energy_j(cd, [b - 1 for b in route]) > cd.battery_cap_j
 
 
 def _due(datas: list[ClassData], routes: list[list[list[int]]],

@@ -181,19 +181,24 @@ class WalkCutWatch:
         self.run: WalkCutRun | None = run
         self.poll_s, self.note = poll_s, note
         self.found: WalkCutBound | None = None
-        self._next_poll = self._next_floor = 0.0
+        self._next_poll = 0.0
 
-    def result(self, throttled: bool = False) -> WalkCutBound | None:
-        """The run's result not yet taken (None: none yet, or none at all); with
-        ``throttled``, the run itself is looked at only every ``poll_s``."""
+    def due(self) -> bool:
+        """Whether an integer solve's callback is to look at the run now: at most every
+        ``poll_s`` while it goes; always once it has ended (its result is kept)."""
+        if self.run is None:
+            return True
+        now = time.monotonic()
+        if now < self._next_poll:
+            return False
+        self._next_poll = now + self.poll_s
+        return True
+
+    def result(self) -> WalkCutBound | None:
+        """The run's result not yet taken (None: none yet, or none at all)."""
         run = self.run
         if run is None:
             return self.found
-        if throttled:
-            now = time.monotonic()
-            if now < self._next_poll:
-                return None
-            self._next_poll = now + self.poll_s
         if run.ready():
             self.found = run.take()
             run.close()
@@ -210,17 +215,10 @@ class WalkCutWatch:
         found, self.found = self.result(), None
         return found
 
-    def floor(self, bound_s: float, throttled: bool = False) -> None:
-        """Tell a run still going the loop's bound (:meth:`WalkCutRun.floor`); with
-        ``throttled``, at most every ``poll_s``."""
-        if self.run is None:
-            return
-        if throttled:
-            now = time.monotonic()
-            if now < self._next_floor:
-                return
-            self._next_floor = now + self.poll_s
-        self.run.floor(bound_s)
+    def floor(self, bound_s: float) -> None:
+        """Tell a run still going the loop's bound (:meth:`WalkCutRun.floor`)."""
+        if self.run is not None:
+            self.run.floor(bound_s)
 
     def close(self) -> None:
         """End the run if it is still going (the message says so)."""
