@@ -36,8 +36,8 @@ def _brute(n: int, slots: list[Slot], columns: list[tuple[int, Route]],
         for pick in itertools.combinations(range(len(columns)), k):
             tasks = sorted(j for r in pick for j in columns[r][1].tasks)
             per = [sum(columns[r][0] == s for r in pick) for s in range(len(slots))]
-            if tasks != list(range(n)) or any(p > len(sl.uavs) for p, sl in
-                                              zip(per, slots, strict=True)):
+            if tasks != list(range(n)) or any(not sl.fewest <= p <= len(sl.uavs)
+                                              for p, sl in zip(per, slots, strict=True)):
                 continue
             costs = [columns[r][1].cost_s for r in pick]
             value = max(costs) if objective == "makespan" else sum(costs) / m
@@ -45,13 +45,16 @@ def _brute(n: int, slots: list[Slot], columns: list[tuple[int, Route]],
     return best
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6), shape=st.sampled_from([(2,), (3,), (2, 1), (1, 1, 1)]),
-       objective=st.sampled_from(["makespan", "avg"]), solver=st.sampled_from([HIGHS, "pyomo"]))
-def test_master_optimum_is_the_best_selection(seed, shape, objective, solver):
+       objective=st.sampled_from(["makespan", "avg"]), solver=st.sampled_from([HIGHS, "pyomo"]),
+       fewest=st.lists(st.integers(0, 2), min_size=3, max_size=3) | st.just([0, 0, 0]))
+def test_master_optimum_is_the_best_selection(seed, shape, objective, solver, fewest):
+    # With a branch's fewest routes per slot too (none by default).
     n, m = 4, sum(shape)
     first = np.cumsum((0, *shape))
-    slots = [Slot(c, tuple(range(first[c], first[c] + size))) for c, size in enumerate(shape)]
+    slots = [Slot(c, tuple(range(first[c], first[c] + size)), min(f, size))
+             for c, (size, f) in enumerate(zip(shape, fewest, strict=False))]
     columns = _columns(seed, n, slots, 9)
     truth = _brute(n, slots, columns, objective, m)
     if solver == HIGHS:

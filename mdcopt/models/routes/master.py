@@ -58,10 +58,12 @@ plan's 139.697, the second in 61 s (60 s) and 155 s (149 s; a plan of 183.058)."
 
 @dataclass(frozen=True)
 class Slot:
-    """Who flies a route: ``uavs`` (interchangeable), using data of class ``cls``."""
+    """Who flies a route: ``uavs`` (interchangeable), using data of class ``cls``; at
+    least ``fewest`` of them fly one (a branch on the route counts; none by default)."""
 
     cls: int
     uavs: tuple[int, ...]
+    fewest: int = 0
 
 
 class MasterLP:
@@ -175,8 +177,11 @@ def _cover_rule(model: pyo.ConcreteModel, j: int) -> pyo.Expression:
 
 def _fleet_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
     if not model.flown_by[s]:
-        return pyo.Constraint.Skip
-    return sum(model.x[r] for r in model.flown_by[s]) <= model.fleet_size[s]
+        return pyo.Constraint.Infeasible if model.fleet_fewest[s] else pyo.Constraint.Skip
+    flown = sum(model.x[r] for r in model.flown_by[s])
+    if model.fleet_fewest[s]:
+        return (model.fleet_fewest[s], flown, model.fleet_size[s])
+    return flown <= model.fleet_size[s]
 
 
 def _makespan_rule(model: pyo.ConcreteModel, s: int) -> pyo.Expression:
@@ -229,6 +234,9 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
                              doc="completion time of route r (depot to depot), s")
     model.fleet_size = pyo.Param(model.S, initialize={s: len(sl.uavs) for s, sl in
                                                       enumerate(slots)}, doc="UAVs in slot s")
+    model.fleet_fewest = pyo.Param(model.S, initialize={s: sl.fewest for s, sl in
+                                                        enumerate(slots)},
+                                   doc="routes slot s flies at least (a branch's)")
     covers: dict[int, list[int]] = {j: [] for j in range(n)}
     flown_by: dict[int, list[int]] = {s: [] for s in range(len(slots))}
     for r, (s, route) in enumerate(columns):
@@ -245,7 +253,8 @@ def build_route_master_model(n: int, m: int, slots: list[Slot],
     model.every_task_once_15ef = pyo.Constraint(model.J, rule=_cover_rule,
                                                 doc="each task served exactly once (15e-f)")
     model.fleet = pyo.Constraint(model.S, rule=_fleet_rule,
-                                 doc="at most one route per UAV of the slot")
+                                 doc="at most one route per UAV of the slot (and at least "
+                                     "the branch's fewest)")
     if objective == "makespan":
         model.z = pyo.Var(domain=pyo.NonNegativeReals, doc="makespan, s")
         model.makespan_def = pyo.Constraint(model.S, rule=_makespan_rule,
@@ -337,7 +346,8 @@ def _solve_master_highs(n: int, m: int, slots: list[Slot], columns: list[tuple[i
         starts.append(len(index))
         cost.append(0.0 if makespan else route.cost_s / m)
     z_rows = np.arange(n + k, next_row, dtype=np.int32) if makespan else np.array([], np.int32)
-    lower = np.concatenate([np.ones(n), np.full(k + z_rows.size, -inf)])
+    fewest = [float(sl.fewest) if sl.fewest else -inf for sl in slots]
+    lower = np.concatenate([np.ones(n), fewest, np.full(z_rows.size, -inf)])
     upper = np.concatenate([np.ones(n), [float(len(sl.uavs)) for sl in slots],
                             np.zeros(z_rows.size)])
     h.addRows(lower.size, lower, upper, 0, np.zeros(lower.size + 1, dtype=np.int32),

@@ -43,17 +43,21 @@ from mdcopt.models.classes import (
 )
 from mdcopt.models.context import BarredLegs, SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
+from mdcopt.models.routes.count_branches import count_branches
 from mdcopt.models.routes.driver import with_incumbent
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route, route_of
 from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.ng import NgRelaxation, memory_count
 from mdcopt.models.routes.walk_lp import (
+    RouteCounts,
     WalkDuals,
     WalkLP,
+    count_term,
     dual_bound,
     plan_of_columns,
     plan_of_walks,
 )
+from mdcopt.tolerances import proves
 
 GRID_STEPS = (3000, 24000)
 """Grid steps over the longest class horizon of each stage: a coarse grid that the
@@ -139,9 +143,26 @@ def timed_bound(ctx: SolveContext, classes: list[list[int]], datas: list[ClassDa
         return None
     with contextlib.suppress(TimeUp):
         bounded = bar_legs(ctx, datas, rounds)
-        enumerate_better(ctx, classes, datas, rounds, bounded)
+        if bounded:
+            enumerate_in_branches(ctx, classes, datas, rounds, bounded)
     ctx.stats["timed_route_bound_s"] = rounds.best
     return rounds.best
+
+
+def enumerate_in_branches(ctx: SolveContext, classes: list[list[int]],
+                          datas: list[ClassData], rounds: TimedRounds,
+                          bounded: list[Bounded]) -> None:
+    """The branches on the route counts grown from the root's LP
+    (:func:`mdcopt.models.routes.count_branches.count_branches`), then the proof by
+    enumeration in each open one, least bound first."""
+    walks = [(b.c, b.walks) for b in bounded]
+    tree = count_branches(ctx, datas, rounds, walks)
+    for branch in sorted(tree.open, key=lambda b: b.bound_s):
+        if ctx.gap_closed or branch.rounds is None or branch not in tree.open:
+            continue
+        own = bounded if branch.rounds is rounds else bounded_legs(ctx, datas, branch.rounds,
+                                                                  walks)
+        enumerate_better(ctx, classes, datas, branch.rounds, own)
 
 
 def timed_rounds(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData]
@@ -177,7 +198,11 @@ class TimedRounds:
     optimum is at most the restricted one's), so once it is at most ``useful_above``
     the rounds stop: no bound of theirs could pass it. ``floor``, if given, is asked
     every round for a bound proven since (by a solve running beside), which raises
-    ``useful_above``."""
+    ``useful_above``.
+
+    ``counts``: the branch on the route counts the LP is in (None: the root, any count
+    up to one route per UAV); its bounds hold for the plans of the branch, and go to
+    ``report`` (by default the solve's bound, ``ctx.raise_bound``)."""
 
     ctx: SolveContext
     datas: list[ClassData]
@@ -187,12 +212,31 @@ class TimedRounds:
     smoothing: float = 0.0
     useful_above: float = -np.inf
     floor: Callable[[], float] | None = None
+    counts: RouteCounts | None = None
+    report: Callable[[float, str], None] | None = None
     best: float = -np.inf
     value: float = np.inf
     """The LP's last value."""
     given: list[tuple[int, list[int]]] = field(default_factory=list)
     duals: tuple[WalkDuals, list[float]] | None = None
     """The duals of the best bound and each class's least reduced cost there."""
+
+    @property
+    def route_counts(self) -> RouteCounts:
+        """The routes each class may fly in the branch (:attr:`counts`)."""
+        if self.counts is None:
+            return RouteCounts.free([len(d.uavs) for d in self.datas])
+        return self.counts
+
+    @property
+    def closed(self) -> bool:
+        """Whether the bound proves that no plan of the branch beats the best plan."""
+        return self.ctx.gap_closed or (self.ctx.routes is not None
+                                       and proves(self.best, self.ctx.value_s))
+
+    def raise_bound(self, bound_s: float, source: str) -> None:
+        """A bound proven for the plans of the branch, to :attr:`report`."""
+        (self.report or self.ctx.raise_bound)(bound_s, source)
 
     def add(self, c: int, walk: list[int]) -> bool:
         """A walk of class c (local tasks) at its real time; False if known."""
@@ -225,8 +269,8 @@ class TimedRounds:
                 added = self._price(walks, self.duals[0].toward(duals, self.smoothing), budget)
             if not added:
                 added = self._price(walks, duals, budget)
-            self.ctx.raise_bound(self.best, self.source)
-            if not added or self.ctx.gap_closed:
+            self.raise_bound(self.best, self.source)
+            if not added or self.closed:
                 return
 
     def _price(self, walks: list[tuple[int, CapWalks]], duals: WalkDuals,
@@ -241,8 +285,9 @@ class TimedRounds:
             least[c] = float(reduced.min())
             added += sum(self.add(c, walk)
                          for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
-        bound = dual_bound(duals.pi, duals.mu, [len(d.uavs) for d in self.datas], least,
-                           self.lp.rows.term(duals.legs))
+        counts = self.route_counts
+        bound = dual_bound(duals.pi, duals.mu, list(counts.most), least,
+                           self.lp.rows.term(duals.legs), list(counts.fewest))
         if bound > self.best:
             self.best, self.duals = bound, (duals, least)
         return added
@@ -305,9 +350,19 @@ class Bounded:
 
 def _threshold(below_s: float, rounds: TimedRounds, c: int) -> float:
     """The reduced cost above which no route of class c is in a plan with a mean below
-    ``below_s`` (plus :data:`BAR_SLACK`, against the float noise of the sums)."""
+    ``below_s`` (plus :data:`BAR_SLACK`, against the float noise of the sums).
+
+    Why: a plan's cost is at least the bound B of the duals (:func:`dual_bound`) plus,
+    for each route r of class c, ``rho_r - min(0, rho_c)``, plus what its k_c routes of
+    class c add to ``k_c s_c`` above the bound's term; a plan that flies r has k_c >= 1.
+    With f_c = 0 and mu_c <= 0 that last part is 0 and the room is ``below_s - B +
+    min(0, rho_c)``."""
     assert rounds.duals is not None
-    return (below_s - rounds.best + min(0.0, rounds.duals[1][c])
+    counts = rounds.route_counts
+    fewest, most = counts.fewest[c], counts.most[c]
+    mu, least = float(rounds.duals[0].mu[c]), rounds.duals[1][c]
+    flying = count_term(max(1, fewest), most, mu, least) - count_term(fewest, most, mu, least)
+    return (below_s - rounds.best + min(0.0, least) - flying
             + BAR_SLACK * max(1.0, below_s))
 
 
@@ -368,6 +423,8 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     columns: list[tuple[int, Route]] = []
     try:
         for b in bounded:
+            if not rounds.route_counts.most[b.c]:
+                continue  # the branch flies none of its routes
             query = PricingQuery(pi[datas[b.c].tasks], float(mu[b.c]), rounds.weight,
                                  threshold=_threshold(below_s, rounds, b.c))
             columns.extend((b.c, route) for route in b.walks.enumerate(
@@ -378,17 +435,21 @@ def enumerate_below(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
         ctx.note(f"timed route enumeration below {below_s:.6f} stopped: {exc}")
         return "enumeration stopped"
     ctx.stats["timed_enumerated"] = len(columns)
-    outcome = _integer_master(ctx, classes, datas, columns, below_s)
+    outcome = _integer_master(ctx, classes, datas, rounds, columns, below_s)
     ctx.note(f"timed route enumeration below {below_s:.6f}: {len(columns)} routes, {outcome}")
     return outcome
 
 
 def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[ClassData],
-                    columns: list[tuple[int, Route]], below_s: float) -> Enumerated:
-    """The integer master over the enumerated routes and the best plan's; its plan is
-    offered, and an optimal master at most ``below_s`` proves the best plan optimal
-    (see :func:`enumerate_below`)."""
-    slots = [Slot(c, tuple(uavs)) for c, uavs in enumerate(classes)]
+                    rounds: TimedRounds, columns: list[tuple[int, Route]], below_s: float
+                    ) -> Enumerated:
+    """The integer master over the enumerated routes and the best plan's, within the
+    branch of ``rounds``; its plan is offered, and an optimal (or infeasible) master at
+    most ``below_s`` proves that no plan of the branch beats the best one (see
+    :func:`enumerate_below`)."""
+    counts = rounds.route_counts
+    slots = [Slot(c, tuple(uavs[:counts.most[c]]), counts.fewest[c])
+             for c, uavs in enumerate(classes)]
     incumbent: list[tuple[int, Route]] = []
     for c, uavs in enumerate(classes):
         local = datas[c].local_of()
@@ -399,18 +460,21 @@ def _integer_master(ctx: SolveContext, classes: list[list[int]], datas: list[Cla
     budget = ctx.budget.share(MASTER_TIME_SHARE * ctx.budget.left_s())
     solution = solve_master(n, m, slots, merged, "avg", None, warm, ctx.solver, budget,
                             presolve_rules_off=ENUMERATED_MASTER_RULES_OFF)
-    # Every plan below below_s flies only enumerated routes: the master's bound holds
-    # for them, and an optimal master found the best of them.
-    if solution.status.bound is not None:
-        ctx.raise_bound(min(solution.status.bound, below_s), "timed route master")
+    status = solution.status
+    # Every plan of the branch below below_s flies only enumerated routes: the master's
+    # bound holds for them (an infeasible master: there is none), and an optimal master
+    # found the best of them.
+    bound = np.inf if status.infeasible else status.bound
+    if bound is not None:
+        rounds.raise_bound(min(bound, below_s), "timed route master")
     if solution.chosen is not None:
         ctx.offer(plan_of_columns(classes, m, merged, solution.chosen),
                   "timed route enumeration")
-    if not solution.status.optimal or solution.chosen is None:
+    if not (status.optimal or status.infeasible):
         return "master stopped"
     if ctx.value_s > below_s * (1.0 + BAR_SLACK):
         return "raised"
-    ctx.raise_bound(ctx.value_s, "timed route enumeration")
+    rounds.raise_bound(ctx.value_s, "timed route enumeration")
     return "proven"
 
 

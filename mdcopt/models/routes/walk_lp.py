@@ -1,6 +1,7 @@
 """The covering LP over grid walks that the cap covers and the timed route bound share.
 
-Rows: every task covered once (dual pi_j), at most ``|c|`` routes of class c (mu_c).
+Rows: every task covered once (dual pi_j), at most ``|c|`` routes of class c (mu_c; in a
+branch on the route counts, between the branch's fewest and most).
 Columns: one per task that leaves it out, at a price, and the walks (repeats counted).
 Optionally, rows over the legs the walks fly (:class:`LegRows`: the arc model's cuts,
 :mod:`mdcopt.models.arcs.walk_cuts`), a walk's coefficient in one the sum of its legs'.
@@ -95,9 +96,30 @@ def no_leg_rows(classes: int) -> LegRows:
 
 
 @dataclass(frozen=True)
+class RouteCounts:
+    """How many routes of each class a plan flies: between ``fewest[c]`` and
+    ``most[c]`` (a branch of :mod:`mdcopt.models.routes.count_branches`)."""
+
+    fewest: tuple[int, ...]
+    most: tuple[int, ...]
+
+    @classmethod
+    def free(cls, sizes: list[int]) -> RouteCounts:
+        """Any number, up to one route per UAV of the class."""
+        return cls((0,) * len(sizes), tuple(sizes))
+
+    def split(self, c: int) -> tuple[RouteCounts, RouteCounts]:
+        """Class c flies ``most[c]`` routes / fewer: every plan is in one of the two."""
+        top = self.most[c]
+        every = tuple(top if k == c else f for k, f in enumerate(self.fewest))
+        fewer = tuple(top - 1 if k == c else u for k, u in enumerate(self.most))
+        return RouteCounts(every, self.most), RouteCounts(self.fewest, fewer)
+
+
+@dataclass(frozen=True)
 class WalkDuals:
-    """The walk LP's duals: tasks' ``pi``, classes' ``mu`` (clipped to <= 0) and the
-    leg rows' ``legs``."""
+    """The walk LP's duals: tasks' ``pi``, classes' ``mu`` (clipped to <= 0 where a
+    class may fly no route) and the leg rows' ``legs``."""
 
     pi: NDArray[np.float64]
     mu: NDArray[np.float64]
@@ -133,6 +155,8 @@ class WalkLP:
         self.n, self.budget = n, budget
         self.rows = leg_rows or no_leg_rows(len(sizes))
         self.first_leg_row = n + len(sizes)
+        self.fewest = np.zeros(len(sizes), dtype=np.int64)
+        self.out_cost, self.phantoms = out_cost, False
         self.h = quiet_highs(budget)
         inf = highspy.kHighsInf
         lower = np.concatenate([np.ones(n), np.full(len(sizes), -inf), self.rows.lower])
@@ -163,8 +187,30 @@ class WalkLP:
         self.h.addCol(cost, 0.0, highspy.kHighsInf, index.size, index, values)
         return True
 
+    def set_counts(self, counts: RouteCounts) -> None:
+        """Let each class fly as many routes as ``counts`` says (a branch)."""
+        if not self.phantoms:
+            # A route of no task per class, at the price of a task left out: a branch
+            # that asks for more routes than its walks give stays feasible.
+            k = len(counts.most)
+            rows = np.arange(self.n, self.n + k, dtype=np.int32)
+            self.h.addCols(k, np.full(k, self.out_cost), np.zeros(k),
+                           np.full(k, highspy.kHighsInf), k, np.arange(k, dtype=np.int32),
+                           rows, np.ones(k))
+            self.phantoms = True
+        self.fewest = np.asarray(counts.fewest, dtype=np.int64)
+        for c, (fewest, most) in enumerate(zip(counts.fewest, counts.most, strict=True)):
+            self.h.changeRowBounds(self.n + c, float(fewest) if fewest else -highspy.kHighsInf,
+                                   float(most))
+
+    def usage(self) -> NDArray[np.float64]:
+        """Routes of each class in the last solve's LP solution."""
+        rows = np.asarray(self.h.getSolution().row_value)
+        return rows[self.n:self.first_leg_row]
+
     def solve(self) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
-        """(the LP's value, task duals, class duals clipped to <= 0)."""
+        """(the LP's value, task duals, class duals clipped to <= 0 where a class may
+        fly no route)."""
         value, duals = self.solve_duals()
         return value, duals.pi, duals.mu
 
@@ -173,20 +219,43 @@ class WalkLP:
         run_lp(self.h, self.budget, "walk LP")
         y = np.asarray(self.h.getSolution().row_dual)
         first = self.first_leg_row
+        mu = y[self.n:first]
+        # A row that only caps the routes has a dual <= 0 but for the float noise; one
+        # that also asks for routes (a branch's) may have either sign.
+        mu = np.where(self.fewest > 0, mu, np.minimum(mu, 0.0))
         return (float(self.h.getInfo().objective_function_value),
-                WalkDuals(y[:self.n], np.minimum(y[self.n:first], 0.0), y[first:]))
+                WalkDuals(y[:self.n], mu, y[first:]))
 
 
 def dual_bound(pi: NDArray[np.float64], mu: NDArray[np.float64], sizes: list[int],
-               least: list[float], rows_term: float = 0.0) -> float:
-    """``sum pi + sum_c |c| (mu_c + min(0, rho_c))`` (plus ``rows_term``,
-    :meth:`LegRows.term` of the leg rows' duals), for any duals with mu <= 0 and rho_c
+               least: list[float], rows_term: float = 0.0,
+               fewest: list[int] | None = None) -> float:
+    """``sum pi + sum_c min(f_c s_c, |c| s_c)``, ``s_c = mu_c + min(0, rho_c)`` (plus
+    ``rows_term``, :meth:`LegRows.term` of the leg rows' duals), for any duals and rho_c
     at most the reduced cost (leg rows' duals taken off) of every route of class c: at
-    most the cost of every plan whose routes are among those and that keeps the leg
-    rows (see the module)."""
+    most the cost of every plan whose routes are among those, that keeps the leg rows
+    and flies between ``fewest`` f_c (0 by default) and ``sizes`` |c| routes of each
+    class. With f_c = 0 and mu_c <= 0 the term is ``|c| (mu_c + min(0, rho_c))``.
+
+    Why: a plan's cost is ``sum pi`` plus, over its routes r of class c, ``rho_r +
+    mu_c >= s_c``; with k_c routes of class c that is at least ``k_c s_c``, and a linear
+    function of k_c in [f_c, |c|] is least at an end."""
+    floor = [0] * len(sizes) if fewest is None else fewest
     return float(pi.sum() + rows_term
-                 + sum(s * (u + min(0.0, r))
-                       for s, u, r in zip(sizes, mu.tolist(), least, strict=True)))
+                 + sum(count_term(f, s, u, r)
+                       for f, s, u, r in zip(floor, sizes, mu.tolist(), least, strict=True)))
+
+
+def count_term(fewest: int, most: int, mu: float, least: float) -> float:
+    """A class's term of :func:`dual_bound`: ``min(fewest s, most s)``, ``s = mu +
+    min(0, least)`` (0 for a class that flies no route; inf for one that must fly a
+    route and has none)."""
+    if most == 0:
+        return 0.0
+    if fewest and least == np.inf:
+        return np.inf
+    s = mu + min(0.0, least)
+    return min(fewest * s, most * s) if fewest else min(0.0, most * s)
 
 
 def plan_of_walks(classes: list[list[int]], datas: list[ClassData],
