@@ -88,6 +88,7 @@ def test_a_branch_lp_asking_for_a_route_it_has_not_stays_feasible():
     lp.set_counts(RouteCounts((0, 1), (1, 1)))
     value, duals = lp.solve_duals()
     assert value == pytest.approx(105.0)
+    assert duals.mu[1] == pytest.approx(100.0)  # a row that asks for routes: not clipped
     assert lp.usage().tolist() == pytest.approx([1.0, 1.0])
     lp.set_counts(RouteCounts((0, 0), (1, 1)))
     assert lp.solve_duals()[0] == pytest.approx(5.0)
