@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from mdcopt.models.budget import TimeBudget
 from mdcopt.models.classes import class_data, uav_classes
 from mdcopt.models.context import SolveContext
+from mdcopt.models.routes import time_bound
 from mdcopt.models.routes.count_branches import count_branches
 from mdcopt.models.routes.time_bound import _threshold, bar_legs, timed_bound, timed_rounds
 from mdcopt.models.routes.walk_lp import RouteCounts, WalkLP, dual_bound
@@ -135,17 +136,30 @@ def test_the_tree_keeps_the_optimum_in_an_open_branch_below_it():
     assert split >= 5
 
 
-def test_enumeration_in_the_branches_proves_the_optimum_from_a_worse_plan():
+def test_enumeration_in_the_branches_proves_the_optimum_from_a_worse_plan(monkeypatch):
+    # With the enumeration made to run in the branches wherever the tree split (the
+    # solver does so where they lift its bound enough), it finds the optimum from a
+    # worse plan and proves it, each branch with its own duals, room and counts.
+    monkeypatch.setattr(time_bound, "BRANCH_LIFT_SHARE", 0.0)
+    in_branches: list[bool] = []
+    enumerate_better = time_bound.enumerate_better
+
+    def spy(ctx, classes, datas, rounds, bounded):
+        in_branches.append(rounds.counts is not None)
+        return enumerate_better(ctx, classes, datas, rounds, bounded)
+
+    monkeypatch.setattr(time_bound, "enumerate_better", spy)
     proven = 0
     for kind, seed in _cases():
         optimum, _ = _truth(kind, seed)
         ctx = _worse_start(kind, seed, optimum)
         if ctx is None:
             continue
+        in_branches.clear()
         classes = uav_classes(ctx.instance)
         timed_bound(ctx, classes, [class_data(ctx.instance, c) for c in classes])
         assert ctx.bound_s <= optimum * (1 + 1e-9) + 1e-9
-        if ctx.gap_closed and ctx.stats.get("timed_count_branch_lps"):
+        if ctx.gap_closed and any(in_branches):
             assert ctx.value_s == pytest.approx(optimum, rel=1e-9)
             proven += 1
     assert proven >= 3

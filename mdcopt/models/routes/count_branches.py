@@ -155,4 +155,7 @@ def count_branches(ctx: SolveContext, datas: list[ClassData], root: TimedRounds,
     tree.grow(walks, ctx.budget.share(COUNT_TIME_SHARE * ctx.budget.left_s()))
     ctx.stats["timed_count_branch_lps"] = tree.solved
     ctx.stats["timed_count_branches_open"] = len(tree.open)
+    if tree.solved:
+        ctx.note(f"timed route LP: {tree.solved} LPs of branches on the route counts, "
+                 f"{len(tree.open)} open, the least bound {tree.bound_s():.6f}")
     return tree

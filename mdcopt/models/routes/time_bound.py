@@ -18,8 +18,10 @@ It runs before the models, for the mean without drops, where the deadlines bind
 (:func:`mdcopt.models.classes.deadlines_bind`); the plans it finds on the way (the
 integer cover over its elementary walks) go to the evaluator. Then, at the best bound's
 duals, the same inequality route by route: a backward run of the DP bars the legs that
-no route of a plan below U flies (:func:`bar_legs`, for the arc model), and the routes
-that may be in one are enumerated, pruned by the grid's completion bounds, for an
+no route of a plan below U flies (:func:`bar_legs`, for the arc model); where a class's
+LP flies fewer routes than it may, branches on the classes' route counts raise the bound
+(:mod:`mdcopt.models.routes.count_branches`); and in each open branch the routes that
+may be in a plan below U are enumerated, pruned by the grid's completion bounds, for an
 integer master that proves the best plan optimal (:func:`enumerate_better`).
 """
 
@@ -112,6 +114,14 @@ routes, which the master proves optimal (``paper/exact.md``, section 4). Memory:
 solves of the tight-deadline runs peaked at 5.3 GB (edge take-off seed 0, whose whole
 gap holds 979,989 routes; 0.5-0.8 GB where the enumeration stays small)."""
 
+BRANCH_LIFT_SHARE = 0.25
+"""Share of the root's gap the branches on the route counts must close for the
+enumeration to run in them; else it runs at the root, whose completion bounds are
+already worked out (one such pass per branch took some 10 s on the centre cell). The
+branches closed 86 % on tight clustered seed 0 (proven only so), 14 % on tight centre
+seed 0 and 0.8 % on tight edge seed 0, whose proof at the root (979,989 routes) stopped
+at its time share in the branch (``paper/exact.md``, section 4)."""
+
 MAX_STOPS = 3
 """Times the enumeration may stop at its limits before the models get the time left."""
 
@@ -154,11 +164,16 @@ def enumerate_in_branches(ctx: SolveContext, classes: list[list[int]],
                           bounded: list[Bounded]) -> None:
     """The branches on the route counts grown from the root's LP
     (:func:`mdcopt.models.routes.count_branches.count_branches`), then the proof by
-    enumeration in each open one, least bound first."""
+    enumeration in each open one, least bound first; at the root instead where the
+    branches closed less than :data:`BRANCH_LIFT_SHARE` of its gap."""
     walks = [(b.c, b.walks) for b in bounded]
     tree = count_branches(ctx, datas, rounds, walks)
+    if tree.bound_s() - rounds.best < BRANCH_LIFT_SHARE * (ctx.value_s - rounds.best):
+        enumerate_better(ctx, classes, datas, rounds, bounded)
+        return
     for branch in sorted(tree.open, key=lambda b: b.bound_s):
-        if ctx.gap_closed or branch.rounds is None or branch not in tree.open:
+        # A plan found in an earlier branch may have closed this one.
+        if ctx.gap_closed or branch.rounds is None or proves(branch.bound_s, ctx.value_s):
             continue
         own = bounded if branch.rounds is rounds else bounded_legs(ctx, datas, branch.rounds,
                                                                   walks)
