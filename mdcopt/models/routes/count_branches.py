@@ -45,8 +45,13 @@ COUNT_TIME_SHARE = 0.3
 MAX_BRANCH_LPS = 24
 """Branch LPs solved, at most."""
 
-USAGE_SLACK = 1e-6
-"""A class is split only where its LP flies fewer routes than its most by this."""
+SHORTFALL = 0.1
+"""A class is split only where its LP flies at least this many routes fewer than its
+most: where it flies nearly all, the split lifted little, and its LPs are time the
+enumeration needs (tight seed 0 from the centre with 4 UAVs flew 3.97 of 4 routes,
+the split lifted 142.288 to 142.311; from the edge class 2 flew 0.942 of 1, 155.511 to
+155.553; clustered, the first split was of a class flying 0.342 of its route, 106.441
+to 110.896; ``paper/exact.md``, section 4)."""
 
 SOURCE = "timed route LP, route-count branches"
 
@@ -62,10 +67,11 @@ class CountBranch:
     usage: NDArray[np.float64]
 
     def split_class(self) -> int | None:
-        """The class whose LP flies the fewest routes short of its most, if any."""
+        """The class whose LP falls furthest short of its most routes, by at least
+        :data:`SHORTFALL`, if any."""
         short = np.asarray(self.counts.most, dtype=float) - self.usage
         open_ = [c for c in range(short.size)
-                 if self.counts.fewest[c] < self.counts.most[c] and short[c] > USAGE_SLACK]
+                 if self.counts.fewest[c] < self.counts.most[c] and short[c] >= SHORTFALL]
         return max(open_, key=lambda c: short[c]) if open_ else None
 
 
