@@ -100,7 +100,7 @@ class CountTree:
     def grow(self, walks: list[tuple[int, CapWalks]], budget: TimeBudget) -> None:
         """Split the open branch of least bound that has a class to split, until none
         has, :data:`MAX_BRANCH_LPS` LPs are solved or ``budget`` runs out."""
-        self.root.lp.budget = budget
+        self.root.lp.budget = budget  # the branches' LP solves run within the tree's share
         with contextlib.suppress(TimeUp):
             while self.solved < MAX_BRANCH_LPS and not self.ctx.gap_closed:
                 splittable = [b for b in self.open if b.split_class() is not None]
