@@ -68,7 +68,7 @@ def test_count_bound_and_room_hold_for_every_plan_of_the_branch(seed, sizes, dat
     reduced = [cost - pi[list(tasks)].sum() - mu[c] for c, tasks, cost in routes]
     least = [min((r for (c, _, _), r in zip(routes, reduced, strict=True) if c == k),
                  default=np.inf) for k in range(classes)]
-    bound = dual_bound(pi, mu, list(most), least, 0.0, list(fewest))
+    bound = dual_bound(pi, mu, counts, least)
     costs = [sum(cost for _, _, cost in plan) for plan in _plans(n, routes, counts)]
     assume(costs)
     assert bound <= min(costs) + 1e-9

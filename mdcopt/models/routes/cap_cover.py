@@ -31,7 +31,7 @@ from mdcopt.models.classes import ClassData, class_data, uav_classes
 from mdcopt.models.context import SolveContext
 from mdcopt.models.routes.cap_walks import CapWalks, least_leg_s
 from mdcopt.models.routes.ng import NgRelaxation, memory_count
-from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_walks
+from mdcopt.models.routes.walk_lp import RouteCounts, WalkLP, dual_bound, plan_of_walks
 
 GRID_STAGES = ((1500, 5), (6000, 6))
 """(grid steps over the best plan's makespan, ng neighbourhood size) of each bisection:
@@ -93,6 +93,7 @@ class CapCover:
         """Whether the certificate proves that no plan is within ``cap_s`` (not proven
         when the LP covers every task, or column generation did not settle)."""
         sizes = [len(c) for c in self.classes]
+        counts = RouteCounts.free(sizes)
         lp = WalkLP(n, sizes, 1.0, budget)  # phase 1: the fewest tasks left out
         walks: list[tuple[int, CapWalks]] = []
         given: list[tuple[int, list[int]]] = []
@@ -116,7 +117,7 @@ class CapCover:
                     if lp.add(c, data.tasks[walk]):
                         added += 1
                         given.append((c, walk))
-            if dual_bound(pi, mu, sizes, least) > CERTIFICATE_TOL:
+            if dual_bound(pi, mu, counts, least) > CERTIFICATE_TOL:
                 return CoverProbe(True, given)
             if not added or value <= CERTIFICATE_TOL:
                 break

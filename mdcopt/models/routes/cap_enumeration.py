@@ -43,7 +43,7 @@ from mdcopt.models.routes.driver import ENUMERATION_COLUMNS
 from mdcopt.models.routes.labeling import LabelLimit, PricingQuery, Route
 from mdcopt.models.routes.master import ENUMERATED_MASTER_RULES_OFF, Slot, solve_master
 from mdcopt.models.routes.pricer import ENUMERATION_LABELS
-from mdcopt.models.routes.walk_lp import WalkLP, dual_bound, plan_of_columns
+from mdcopt.models.routes.walk_lp import RouteCounts, WalkLP, dual_bound, plan_of_columns
 
 GRID = (GRID_STAGES[-1][0], 8)
 """(grid steps over the best plan's makespan, ng neighbourhood size): the cap covers'
@@ -156,6 +156,7 @@ class CountLP:
         """Column generation over the walks within one cap until none is new (or
         :data:`MAX_ROUNDS`); the best bound with its duals."""
         datas, sizes = self.cover.datas, [len(c) for c in self.cover.classes]
+        counts = RouteCounts.free(sizes)
         for c, w in walks:
             for first in np.flatnonzero(w.starts).tolist():
                 self.add(c, [first])
@@ -170,7 +171,7 @@ class CountLP:
                 least[c] = float(reduced.min())
                 added += sum(self.add(c, walk)
                              for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
-            bound = dual_bound(pi, mu, sizes, least)
+            bound = dual_bound(pi, mu, counts, least)
             if best is None or bound > best.bound:
                 best = Priced(bound, pi, mu, least)
             if not added:

@@ -14,7 +14,7 @@ exactly one open branch of the tree (a closed one holds no plan below the best),
 least bound over the open branches bounds the optimum. A branch's LP is the root's,
 with the class rows' bounds changed (:meth:`WalkLP.set_counts`), priced on the coarse
 grid from every walk found so far; its duals give the branch's bound by
-:func:`mdcopt.models.routes.walk_lp.dual_bound` with the fewest routes, and the
+:func:`mdcopt.models.routes.walk_lp.dual_bound` with the branch's counts, and the
 enumeration then works in each open branch with its own duals and counts.
 """
 

@@ -300,9 +300,8 @@ class TimedRounds:
             least[c] = float(reduced.min())
             added += sum(self.add(c, walk)
                          for walk in w.walks(reduced, WALKS_PER_ROUND, below=-1e-9))
-        counts = self.route_counts
-        bound = dual_bound(duals.pi, duals.mu, list(counts.most), least,
-                           self.lp.rows.term(duals.legs), list(counts.fewest))
+        bound = dual_bound(duals.pi, duals.mu, self.route_counts, least,
+                           self.lp.rows.term(duals.legs))
         if bound > self.best:
             self.best, self.duals = bound, (duals, least)
         return added

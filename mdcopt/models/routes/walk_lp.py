@@ -227,23 +227,22 @@ class WalkLP:
                 WalkDuals(y[:self.n], mu, y[first:]))
 
 
-def dual_bound(pi: NDArray[np.float64], mu: NDArray[np.float64], sizes: list[int],
-               least: list[float], rows_term: float = 0.0,
-               fewest: list[int] | None = None) -> float:
-    """``sum pi + sum_c min(f_c s_c, |c| s_c)``, ``s_c = mu_c + min(0, rho_c)`` (plus
+def dual_bound(pi: NDArray[np.float64], mu: NDArray[np.float64], counts: RouteCounts,
+               least: list[float], rows_term: float = 0.0) -> float:
+    """``sum pi + sum_c min(f_c s_c, u_c s_c)``, ``s_c = mu_c + min(0, rho_c)`` (plus
     ``rows_term``, :meth:`LegRows.term` of the leg rows' duals), for any duals and rho_c
     at most the reduced cost (leg rows' duals taken off) of every route of class c: at
     most the cost of every plan whose routes are among those, that keeps the leg rows
-    and flies between ``fewest`` f_c (0 by default) and ``sizes`` |c| routes of each
-    class. With f_c = 0 and mu_c <= 0 the term is ``|c| (mu_c + min(0, rho_c))``.
+    and flies between ``counts.fewest`` f_c and ``counts.most`` u_c routes of each class.
+    With f_c = 0 (:meth:`RouteCounts.free`) and mu_c <= 0 the term is
+    ``u_c (mu_c + min(0, rho_c))``.
 
     Why: a plan's cost is ``sum pi`` plus, over its routes r of class c, ``rho_r +
     mu_c >= s_c``; with k_c routes of class c that is at least ``k_c s_c``, and a linear
-    function of k_c in [f_c, |c|] is least at an end."""
-    floor = [0] * len(sizes) if fewest is None else fewest
+    function of k_c in [f_c, u_c] is least at an end."""
     return float(pi.sum() + rows_term
-                 + sum(count_term(f, s, u, r)
-                       for f, s, u, r in zip(floor, sizes, mu.tolist(), least, strict=True)))
+                 + sum(count_term(f, u, m, r) for f, u, m, r in
+                       zip(counts.fewest, counts.most, mu.tolist(), least, strict=True)))
 
 
 def count_term(fewest: int, most: int, mu: float, least: float) -> float:
@@ -255,7 +254,7 @@ def count_term(fewest: int, most: int, mu: float, least: float) -> float:
     if fewest and least == np.inf:
         return np.inf
     s = mu + min(0.0, least)
-    return min(fewest * s, most * s) if fewest else min(0.0, most * s)
+    return min(fewest * s, most * s)
 
 
 def plan_of_walks(classes: list[list[int]], datas: list[ClassData],
